@@ -1,0 +1,65 @@
+//! Seeded random inputs and independent checks shared by the integration tests.
+#![allow(dead_code)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use screwgrasp::{Isometry3, Real, Screw, UnitVector3, Vector3};
+
+/// A reproducible generator.
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A vector with components uniform in `[-scale, scale]`.
+pub fn vec3(rng: &mut impl Rng, scale: Real) -> Vector3 {
+    Vector3::new(
+        rng.random_range(-scale..=scale),
+        rng.random_range(-scale..=scale),
+        rng.random_range(-scale..=scale),
+    )
+}
+
+/// A unit vector uniform on the sphere.
+pub fn unit(rng: &mut impl Rng) -> UnitVector3 {
+    loop {
+        let v = vec3(rng, 1.0);
+        let n = v.norm();
+        if n > 0.1 && n <= 1.0 {
+            return UnitVector3::new_normalize(v);
+        }
+    }
+}
+
+/// A screw with components of mixed sizes (0.1 to 10).
+pub fn screw(rng: &mut impl Rng) -> Screw {
+    let s1 = 10f64.powf(rng.random_range(-1.0..1.0));
+    let s2 = 10f64.powf(rng.random_range(-1.0..1.0));
+    Screw::new(vec3(rng, s1), vec3(rng, s2))
+}
+
+/// A random rigid motion (translation up to `reach`).
+pub fn isometry(rng: &mut impl Rng, reach: Real) -> Isometry3 {
+    let axis = unit(rng).into_inner() * rng.random_range(0.0..std::f64::consts::PI);
+    Isometry3::new(vec3(rng, reach), axis)
+}
+
+/// A screw's largest component: the scale its rounding errors are measured against.
+pub fn size(s: &Screw) -> Real {
+    s.to_vector6().amax()
+}
+
+/// `|a - b|∞ ≤ tol · scale`, with a message when not.
+#[track_caller]
+pub fn assert_close_screw(a: &Screw, b: &Screw, scale: Real, tol: Real, what: &str) {
+    let err = (a.to_vector6() - b.to_vector6()).amax();
+    assert!(
+        err <= tol * scale,
+        "{what}: error {err:e} > {tol:e} x scale {scale:e}\n a = {a:?}\n b = {b:?}"
+    );
+}
+
+#[track_caller]
+pub fn assert_close(a: Real, b: Real, scale: Real, tol: Real, what: &str) {
+    let err = (a - b).abs();
+    assert!(err <= tol * scale, "{what}: |{a:e} - {b:e}| = {err:e} > {tol:e} x {scale:e}");
+}
