@@ -9,7 +9,11 @@ use screwgrasp::{Contact, Screw, UnitVector3, Vector3};
 use std::hint::black_box;
 
 fn v(r: &mut ChaCha8Rng, s: f64) -> Vector3 {
-    Vector3::new(r.random_range(-s..s), r.random_range(-s..s), r.random_range(-s..s))
+    Vector3::new(
+        r.random_range(-s..s),
+        r.random_range(-s..s),
+        r.random_range(-s..s),
+    )
 }
 
 /// 64 generic three-contact configurations (positions, normals), cycled through.
@@ -28,9 +32,14 @@ fn configs() -> Vec<([Vector3; 3], [UnitVector3; 3])> {
 
 fn bench(c: &mut Criterion) {
     let cfg = configs();
-    let w = Screw::wrench(Vector3::new(0.3, -0.2, -9.81), Vector3::new(0.01, 0.02, 0.0));
-    let lines: Vec<[Screw; 3]> =
-        cfg.iter().map(|(p, n)| [0, 1, 2].map(|i| Screw::line(p[i], n[i]))).collect();
+    let w = Screw::wrench(
+        Vector3::new(0.3, -0.2, -9.81),
+        Vector3::new(0.01, 0.02, 0.0),
+    );
+    let lines: Vec<[Screw; 3]> = cfg
+        .iter()
+        .map(|(p, n)| [0, 1, 2].map(|i| Screw::line(p[i], n[i])))
+        .collect();
     let mut g = c.benchmark_group("closed_forms");
 
     let mut i = 0;
@@ -67,7 +76,11 @@ fn bench(c: &mut Criterion) {
     g.bench_function("analytic_allocation", |b| {
         b.iter(|| {
             i = (i + 1) % contacts.len();
-            black_box(analytic_allocation(black_box(&contacts[i]), black_box(&w), 0.0))
+            black_box(analytic_allocation(
+                black_box(&contacts[i]),
+                black_box(&w),
+                0.0,
+            ))
         })
     });
     g.finish();

@@ -154,7 +154,11 @@ impl Contact {
     }
 
     /// A point contact with Coulomb coefficient `friction`.
-    pub fn point(position: Vector3, normal: Vector3, friction: Real) -> Result<Contact, InputError> {
+    pub fn point(
+        position: Vector3,
+        normal: Vector3,
+        friction: Real,
+    ) -> Result<Contact, InputError> {
         Contact::new(position, normal, ContactModel::Point { friction })
     }
 
@@ -324,15 +328,27 @@ mod tests {
     #[test]
     fn bad_fields_are_named() {
         let p = Vector3::zeros();
-        assert_eq!(Contact::frictionless(p, Vector3::zeros()).unwrap_err().field, "normal");
-        assert_eq!(Contact::point(p, Vector3::z(), -0.1).unwrap_err().field, "friction");
         assert_eq!(
-            Contact::soft(p, Vector3::z(), 0.5, Real::NAN).unwrap_err().field,
+            Contact::frictionless(p, Vector3::zeros())
+                .unwrap_err()
+                .field,
+            "normal"
+        );
+        assert_eq!(
+            Contact::point(p, Vector3::z(), -0.1).unwrap_err().field,
+            "friction"
+        );
+        assert_eq!(
+            Contact::soft(p, Vector3::z(), 0.5, Real::NAN)
+                .unwrap_err()
+                .field,
             "torsional_friction"
         );
         let c = Contact::point(p, Vector3::z(), 0.5).unwrap();
         assert_eq!(
-            c.with_normal_force_bounds(2.0, Some(1.0)).unwrap_err().field,
+            c.with_normal_force_bounds(2.0, Some(1.0))
+                .unwrap_err()
+                .field,
             "max_normal_force"
         );
         assert!(Contact::point(p, Vector3::new(1e-300, 0.0, 0.0), 0.5).is_ok());

@@ -21,19 +21,27 @@
 //! where to put a third contact (§3), how to expand a wrench over three
 //! grasp wrenches (§4), and the friction forces at three contacts through a
 //! bi-orthogonal screw basis (§5).
+#![warn(missing_docs)]
 #![deny(clippy::unwrap_used, clippy::expect_used)]
+// `!(x > t)` is used on purpose throughout: unlike `x <= t` it is also true
+// for NaN, so a NaN input takes the refusing branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod allocate;
 pub mod closed_form;
 pub mod contact;
 pub mod dual;
 pub mod error;
+pub mod grasp;
 pub mod math;
+pub mod random;
 pub mod screw;
 pub mod shape;
 
 pub use contact::{Contact, ContactModel, tangent_basis};
 pub use dual::{Dual, DualDivisionError};
 pub use error::InputError;
+pub use grasp::{Grasp, GraspMatrix, MAX_CONTACTS};
 pub use math::{Isometry3, Matrix3, Matrix6, Real, Rotation3, UnitVector3, Vector3, Vector6};
 pub use screw::{Axis, Screw, Wrench};
 pub use shape::{LineHit, Shape};

@@ -191,7 +191,10 @@ impl Screw {
         }
         let point = self.resultant.cross(&self.moment) / w2;
         let direction = UnitVector3::try_new(self.resultant, 0.0)?;
-        point.iter().all(|c| c.is_finite()).then_some(Axis { point, direction })
+        point
+            .iter()
+            .all(|c| c.is_finite())
+            .then_some(Axis { point, direction })
     }
 
     /// The same screw with its moment taken about the point `q` (m) instead
@@ -218,7 +221,10 @@ impl Screw {
 
     /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.resultant.iter().chain(self.moment.iter()).all(|c| c.is_finite())
+        self.resultant
+            .iter()
+            .chain(self.moment.iter())
+            .all(|c| c.is_finite())
     }
 
     /// The 6×6 matrix `ad(X)` of the bracket: `[X, Y] = ad(X) · Y`, with
@@ -237,8 +243,10 @@ impl Screw {
     /// `[X | Y] = Xᵀ K Y`.
     pub fn klein_matrix() -> Matrix6 {
         let mut k = Matrix6::zeros();
-        k.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
-        k.fixed_view_mut::<3, 3>(3, 0).copy_from(&Matrix3::identity());
+        k.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        k.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&Matrix3::identity());
         k
     }
 
@@ -246,14 +254,16 @@ impl Screw {
     /// `(X | Y) = Xᵀ C Y`.
     pub fn killing_matrix() -> Matrix6 {
         let mut c = Matrix6::zeros();
-        c.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        c.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
         c
     }
 
     /// The 6×6 matrix of Ω (eq. 6): `Ω X = [[0, 0], [I, 0]] X`.
     pub fn omega_matrix() -> Matrix6 {
         let mut o = Matrix6::zeros();
-        o.fixed_view_mut::<3, 3>(3, 0).copy_from(&Matrix3::identity());
+        o.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&Matrix3::identity());
         o
     }
 

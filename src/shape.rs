@@ -109,7 +109,9 @@ pub fn proper_rotation(field: &str, m: &Matrix3) -> Result<Rotation3, InputError
     if !(err <= ROTATION_TOL) {
         return Err(InputError::new(
             field,
-            format!("is not a rotation: R^T R differs from the identity by {err:.1e} (tolerance {ROTATION_TOL:.0e})"),
+            format!(
+                "is not a rotation: R^T R differs from the identity by {err:.1e} (tolerance {ROTATION_TOL:.0e})"
+            ),
         ));
     }
     if m.determinant() < 0.0 {
@@ -176,9 +178,8 @@ impl Shape {
     ) -> Result<Shape, InputError> {
         finite_point("object.center", &center)?;
         finite_point("object.axis", &axis)?;
-        let axis = UnitVector3::try_new(axis, 0.0).ok_or_else(|| {
-            InputError::new("object.axis", "must be a non-zero direction")
-        })?;
+        let axis = UnitVector3::try_new(axis, 0.0)
+            .ok_or_else(|| InputError::new("object.axis", "must be a non-zero direction"))?;
         positive("object.radius", radius)?;
         positive("object.half_height", half_height)?;
         Ok(Shape::Cylinder {
@@ -266,8 +267,12 @@ fn ellipsoid_hits(
     direction: &Vector3,
 ) -> Vec<LineHit> {
     // In the unit-sphere coordinates y = D⁻¹ Rᵀ (x − c) the line is a + t d.
-    let a = rotation.inverse_transform_vector(&(origin - center)).component_div(radii);
-    let d = rotation.inverse_transform_vector(direction).component_div(radii);
+    let a = rotation
+        .inverse_transform_vector(&(origin - center))
+        .component_div(radii);
+    let d = rotation
+        .inverse_transform_vector(direction)
+        .component_div(radii);
     let dd = d.norm_squared();
     if !(dd > 0.0) {
         return Vec::new();

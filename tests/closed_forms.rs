@@ -43,7 +43,9 @@ fn friction_scale(b: &FrictionBasis, w_t: &Screw) -> Real {
 
 /// Solve `A x = b` with nalgebra's LU, independently of the dual-number code.
 fn solve6(a: Matrix6, b: Vector6) -> Vector6 {
-    a.lu().solve(&b).expect("generic configurations are non-singular")
+    a.lu()
+        .solve(&b)
+        .expect("generic configurations are non-singular")
 }
 
 #[test]
@@ -55,7 +57,10 @@ fn section4_expansion_reproduces_the_wrench_and_matches_a_linear_solve() {
         let w = Screw::wrench(vec3(&mut r, 20.0), vec3(&mut r, 2.0));
         let f = expand_wrench(&w, &lines).unwrap();
         let back: Screw = (0..3).map(|i| lines[i].scale_dual(f[i])).sum();
-        let coef = f.iter().map(|d| d.re.abs().max(d.du.abs())).fold(0.0, Real::max);
+        let coef = f
+            .iter()
+            .map(|d| d.re.abs().max(d.du.abs()))
+            .fold(0.0, Real::max);
         let scale = size(&w).max(coef);
         assert_close_screw(&back, &w, scale, 1e-12, "W = Σ f̂_i F_i");
 
@@ -80,8 +85,13 @@ fn section4_expands_over_general_screws_too() {
     while done < 1000 {
         let basis = [screw(&mut r), screw(&mut r), screw(&mut r)];
         let w = screw(&mut r);
-        let Ok(f) = expand_wrench(&w, &basis) else { continue };
-        let coef = f.iter().map(|d| d.re.abs().max(d.du.abs())).fold(0.0, Real::max);
+        let Ok(f) = expand_wrench(&w, &basis) else {
+            continue;
+        };
+        let coef = f
+            .iter()
+            .map(|d| d.re.abs().max(d.du.abs()))
+            .fold(0.0, Real::max);
         if coef > 1e4 {
             continue; // nearly dependent resultants: the identity still holds, with a looser scale
         }
@@ -131,7 +141,10 @@ fn section5_basis_is_biorthogonal() {
         for i in 0..3 {
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
             // p is on every tangent plane.
-            assert!((n[i].dot(&(b.tangent_point - p[i]))).abs() < 1e-12 * (1.0 + b.tangent_point.norm()));
+            assert!(
+                (n[i].dot(&(b.tangent_point - p[i]))).abs()
+                    < 1e-12 * (1.0 + b.tangent_point.norm())
+            );
             // ξ_i and η_i are forces through p_i tangent to Π_i.
             for s in [b.xi[i], b.eta[i]] {
                 assert!(s.resultant.dot(&n[i]).abs() < 1e-13 * s.resultant.norm());
@@ -145,9 +158,17 @@ fn section5_basis_is_biorthogonal() {
             let e = n[i].cross(&dj.cross(&dk));
             assert!((b.eta[i].resultant - e).norm() < 1e-13);
             // Σ_i passes through p_j and p_k; S_i lies in Π_j and Π_k through p.
-            assert!(b.sigma[i].moment_at(&p[j]).norm() < 1e-14 && b.sigma[i].moment_at(&p[k]).norm() < 1e-14);
-            assert!(b.s[i].resultant.dot(&n[j]).abs() < 1e-14 && b.s[i].resultant.dot(&n[k]).abs() < 1e-14);
-            assert!(b.s[i].moment_at(&b.tangent_point).norm() < 1e-13 * (1.0 + b.tangent_point.norm()));
+            assert!(
+                b.sigma[i].moment_at(&p[j]).norm() < 1e-14
+                    && b.sigma[i].moment_at(&p[k]).norm() < 1e-14
+            );
+            assert!(
+                b.s[i].resultant.dot(&n[j]).abs() < 1e-14
+                    && b.s[i].resultant.dot(&n[k]).abs() < 1e-14
+            );
+            assert!(
+                b.s[i].moment_at(&b.tangent_point).norm() < 1e-13 * (1.0 + b.tangent_point.norm())
+            );
         }
     }
 }
@@ -170,13 +191,21 @@ fn section5_friction_forces_restore_equilibrium_and_match_a_linear_solve() {
         let frames = n.map(|v| tangent_basis(&v));
         let a = Matrix6::from_fn(|row, col| {
             let i = col / 2;
-            let e = if col % 2 == 0 { frames[i].0 } else { frames[i].1 };
+            let e = if col % 2 == 0 {
+                frames[i].0
+            } else {
+                frames[i].1
+            };
             Screw::force_at(e, p[i]).to_vector6()[row]
         });
         let x = solve6(a, w_t.to_vector6());
         for i in 0..3 {
             let ti = frames[i].0 * x[2 * i] + frames[i].1 * x[2 * i + 1];
-            assert!((ti - t[i]).amax() <= 1e-11 * scale.max(tmax), "contact {i}: {ti:?} vs {:?}", t[i]);
+            assert!(
+                (ti - t[i]).amax() <= 1e-11 * scale.max(tmax),
+                "contact {i}: {ti:?} vs {:?}",
+                t[i]
+            );
         }
     }
 }
@@ -231,7 +260,10 @@ fn section5_reports_every_singular_configuration() {
     let rot = Rotation3::from_euler_angles(0.3, -0.7, 1.1);
     let p = [v(0., 0., 0.), v(1., 0., 0.), v(0., 1., 0.)].map(|q| rot * q + v(0.2, 0.1, -0.4));
     let n = [u(0., 0., 1.), u(-1., 0., 0.3), u(0., -1., 0.5)].map(|q| rot * q);
-    assert_eq!(FrictionBasis::new(p, n).unwrap_err(), FrictionBasisError::EtaVanishes { contact: 0 });
+    assert_eq!(
+        FrictionBasis::new(p, n).unwrap_err(),
+        FrictionBasisError::EtaVanishes { contact: 0 }
+    );
 }
 
 #[test]
@@ -245,20 +277,36 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
         let a = analytic_allocation(&contacts, &w_ext, 0.0).unwrap();
         // Independent: Σ (x_i ν_i + t_i) at p_i + w_ext = 0.
         let mut total = w_ext;
-        let w_t = -w_ext - (0..3).map(|i| Screw::line(p[i], n[i]) * a.normal_forces[i]).sum::<Screw>();
-        let mut fmax = friction_scale(&b, &w_t).max(a.normal_forces.iter().map(|x| x.abs()).fold(0.0, Real::max));
+        let w_t = -w_ext
+            - (0..3)
+                .map(|i| Screw::line(p[i], n[i]) * a.normal_forces[i])
+                .sum::<Screw>();
+        let mut fmax = friction_scale(&b, &w_t)
+            .max(a.normal_forces.iter().map(|x| x.abs()).fold(0.0, Real::max));
         for i in 0..3 {
             let f = n[i].into_inner() * a.normal_forces[i] + a.tangential_forces[i];
             fmax = fmax.max(f.amax());
             total += Screw::force_at(f, p[i]);
             assert!(a.tangential_forces[i].dot(&n[i]).abs() <= 1e-12 * fmax);
             match a.friction_usage[i] {
-                Some(u) => assert_close(u, a.tangential_forces[i].norm() / (mu * a.normal_forces[i]), u, 1e-12, "usage"),
+                Some(u) => assert_close(
+                    u,
+                    a.tangential_forces[i].norm() / (mu * a.normal_forces[i]),
+                    u,
+                    1e-12,
+                    "usage",
+                ),
                 None => assert!(a.normal_forces[i] <= 0.0),
             }
         }
         assert_close_screw(&total, &Screw::ZERO, fmax, 1e-13, "analytic equilibrium");
-        assert_close(a.normal_sum, a.normal_forces.iter().sum(), fmax, 1e-15, "normal sum");
+        assert_close(
+            a.normal_sum,
+            a.normal_forces.iter().sum(),
+            fmax,
+            1e-15,
+            "normal sum",
+        );
     }
 }
 
@@ -267,13 +315,32 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
 fn implicit(shape: &Shape, x: &Vector3) -> Real {
     match shape {
         Shape::Sphere { center, radius } => (x - center).norm() / radius - 1.0,
-        Shape::Ellipsoid { center, radii, rotation } => {
-            (rotation.matrix().transpose() * (x - center)).component_div(radii).norm() - 1.0
+        Shape::Ellipsoid {
+            center,
+            radii,
+            rotation,
+        } => {
+            (rotation.matrix().transpose() * (x - center))
+                .component_div(radii)
+                .norm()
+                - 1.0
         }
-        Shape::Box { center, half_extents, rotation } => {
-            (rotation.matrix().transpose() * (x - center)).component_div(half_extents).amax() - 1.0
+        Shape::Box {
+            center,
+            half_extents,
+            rotation,
+        } => {
+            (rotation.matrix().transpose() * (x - center))
+                .component_div(half_extents)
+                .amax()
+                - 1.0
         }
-        Shape::Cylinder { center, axis, radius, half_height } => {
+        Shape::Cylinder {
+            center,
+            axis,
+            radius,
+            half_height,
+        } => {
             let d = x - center;
             let h = d.dot(axis);
             ((d - axis.into_inner() * h).norm() / radius).max(h.abs() / half_height) - 1.0
@@ -284,7 +351,11 @@ fn implicit(shape: &Shape, x: &Vector3) -> Real {
 fn random_shape(r: &mut impl Rng, kind: usize) -> Shape {
     let c = vec3(r, 0.02);
     let rot = Rotation3::from_axis_angle(&unit(r), r.random_range(0.0..3.0));
-    let sizes = Vector3::new(r.random_range(0.02..0.08), r.random_range(0.02..0.08), r.random_range(0.02..0.08));
+    let sizes = Vector3::new(
+        r.random_range(0.02..0.08),
+        r.random_range(0.02..0.08),
+        r.random_range(0.02..0.08),
+    );
     match kind {
         0 => Shape::sphere(c, sizes.x).unwrap(),
         1 => Shape::ellipsoid(c, sizes, rot).unwrap(),
@@ -295,10 +366,26 @@ fn random_shape(r: &mut impl Rng, kind: usize) -> Shape {
 
 /// The common perpendicular of two lines, computed from their closest points.
 fn common_perpendicular(a: &Screw, b: &Screw) -> (Vector3, Vector3) {
-    let (pa, da) = { let ax = a.axis().unwrap(); (ax.point, ax.direction.into_inner()) };
-    let (pb, db) = { let ax = b.axis().unwrap(); (ax.point, ax.direction.into_inner()) };
+    let (pa, da) = {
+        let ax = a.axis().unwrap();
+        (ax.point, ax.direction.into_inner())
+    };
+    let (pb, db) = {
+        let ax = b.axis().unwrap();
+        (ax.point, ax.direction.into_inner())
+    };
     // Minimise |pa + s da - pb - t db|.
-    let m = Matrix3::new(da.dot(&da), -da.dot(&db), 0.0, da.dot(&db), -db.dot(&db), 0.0, 0.0, 0.0, 1.0);
+    let m = Matrix3::new(
+        da.dot(&da),
+        -da.dot(&db),
+        0.0,
+        da.dot(&db),
+        -db.dot(&db),
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    );
     let rhs = Vector3::new(-(pa - pb).dot(&da), -(pa - pb).dot(&db), 0.0);
     let st = m.lu().solve(&rhs).unwrap();
     (pa + da * st.x, da.cross(&db).normalize())
@@ -325,19 +412,37 @@ fn section3_candidates_lie_on_the_surface_and_the_common_perpendicular() {
         };
         found[kind] += 1;
         let (foot, dir) = common_perpendicular(&lines[0], &lines[1]);
-        assert!(third.axis.direction.cross(&dir).norm() < 1e-9, "axis along the common perpendicular");
+        assert!(
+            third.axis.direction.cross(&dir).norm() < 1e-9,
+            "axis along the common perpendicular"
+        );
         assert!(third.candidates.len() <= 2);
         for c in &third.candidates {
-            assert!(implicit(&shape, &c.position).abs() < 1e-12, "{}: off the surface by {:e}", shape.name(), implicit(&shape, &c.position));
+            assert!(
+                implicit(&shape, &c.position).abs() < 1e-12,
+                "{}: off the surface by {:e}",
+                shape.name(),
+                implicit(&shape, &c.position)
+            );
             let dist = (c.position - foot).cross(&dir).norm();
-            assert!(dist < 1e-12, "{}: {dist:e} m off the common perpendicular", shape.name());
+            assert!(
+                dist < 1e-12,
+                "{}: {dist:e} m off the common perpendicular",
+                shape.name()
+            );
             // Inward normal: a step along it goes inside, a step against it outside.
             let h = 1e-6;
             assert!(implicit(&shape, &(c.position + c.normal.into_inner() * h)) < 0.0);
             assert!(implicit(&shape, &(c.position - c.normal.into_inner() * h)) > 0.0);
             assert!(c.push_direction.dot(&c.normal) > 0.0);
             let angle = c.push_direction.dot(&c.normal).clamp(-1.0, 1.0).acos();
-            assert_close(c.friction_needed, angle.tan(), c.friction_needed.max(1.0), 1e-8, "friction needed");
+            assert_close(
+                c.friction_needed,
+                angle.tan(),
+                c.friction_needed.max(1.0),
+                1e-8,
+                "friction needed",
+            );
             // {F1, F2, F3} is a basis over the dual numbers.
             let g = Screw::triple(&lines[0], &lines[1], &c.force_line());
             let cross = lines[0].resultant.cross(&lines[1].resultant).norm();
@@ -345,7 +450,10 @@ fn section3_candidates_lie_on_the_surface_and_the_common_perpendicular() {
             assert!(g.re.abs() > 1e-9);
         }
     }
-    assert!(found.iter().all(|&k| k > 100), "every shape exercised: {found:?}");
+    assert!(
+        found.iter().all(|&k| k > 100),
+        "every shape exercised: {found:?}"
+    );
 }
 
 #[test]
@@ -354,16 +462,33 @@ fn section3_typed_outcomes() {
     let f1 = Screw::line(Vector3::zeros(), x);
     let f2 = Screw::line(Vector3::new(0.0, 1.0, 0.0), x);
     let sphere = Shape::sphere(Vector3::zeros(), 0.05).unwrap();
-    assert!(matches!(locate_third_contact(&f1, &f2, &sphere), Err(ThirdContactError::ParallelWrenches { .. })));
-    assert!(matches!(bracket_axis(&f1, &Screw::couple(Vector3::z())), Err(ThirdContactError::ParallelWrenches { .. })));
+    assert!(matches!(
+        locate_third_contact(&f1, &f2, &sphere),
+        Err(ThirdContactError::ParallelWrenches { .. })
+    ));
+    assert!(matches!(
+        bracket_axis(&f1, &Screw::couple(Vector3::z())),
+        Err(ThirdContactError::ParallelWrenches { .. })
+    ));
     // Axis along z through (1, 0, 0): misses a 5 cm sphere at the origin.
     let f1 = Screw::line(Vector3::new(1.0, 0.0, 1.0), x);
-    let f2 = Screw::line(Vector3::new(1.0, 0.0, 0.0), UnitVector3::new_normalize(Vector3::y()));
+    let f2 = Screw::line(
+        Vector3::new(1.0, 0.0, 0.0),
+        UnitVector3::new_normalize(Vector3::y()),
+    );
     let (_, axis) = bracket_axis(&f1, &f2).unwrap();
     assert!((axis.point - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-15);
-    assert_eq!(locate_third_contact(&f1, &f2, &sphere), Err(ThirdContactError::AxisMissesObject));
+    assert_eq!(
+        locate_third_contact(&f1, &f2, &sphere),
+        Err(ThirdContactError::AxisMissesObject)
+    );
     // ... and passes through a box 2 m wide: two candidates, on opposite faces, pushing inward.
-    let big = Shape::cuboid(Vector3::zeros(), Vector3::new(1.5, 1.0, 1.0), Rotation3::identity()).unwrap();
+    let big = Shape::cuboid(
+        Vector3::zeros(),
+        Vector3::new(1.5, 1.0, 1.0),
+        Rotation3::identity(),
+    )
+    .unwrap();
     let t = locate_third_contact(&f1, &f2, &big).unwrap();
     assert_eq!(t.candidates.len(), 2);
     for c in &t.candidates {

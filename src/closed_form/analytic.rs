@@ -48,10 +48,7 @@ pub fn analytic_allocation(
     external: &Wrench,
     friction_margin: Real,
 ) -> Result<AnalyticAllocation, FrictionBasisError> {
-    let basis = FrictionBasis::new(
-        contacts.map(|c| c.position),
-        contacts.map(|c| c.normal),
-    )?;
+    let basis = FrictionBasis::new(contacts.map(|c| c.position), contacts.map(|c| c.normal))?;
     let lines = contacts.map(|c| c.normal_line());
     let w = -*external;
     let dual_multipliers =

@@ -68,7 +68,10 @@ pub fn expand_wrench(w: &Screw, basis: &[Screw; 3]) -> Result<[Dual; 3], Expansi
     let g = Screw::triple(f1, f2, f3);
     let size = f1.resultant.norm() * f2.resultant.norm() * f3.resultant.norm();
     let relative = g.re.abs() / size;
-    let dependent = || ExpansionError::DependentResultants { re_g: g.re, relative };
+    let dependent = || ExpansionError::DependentResultants {
+        re_g: g.re,
+        relative,
+    };
     if !(relative > EXPANSION_RTOL) {
         return Err(dependent());
     }

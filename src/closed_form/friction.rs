@@ -59,7 +59,9 @@ pub enum FrictionBasisError {
     },
     /// `η_i` vanishes: the normal at contact `i` is perpendicular to the
     /// plane of the contacts, so that plane meets `Π_i` in no line.
-    #[error("eta_{contact} vanishes: the normal at contact {contact} is perpendicular to the contact plane")]
+    #[error(
+        "eta_{contact} vanishes: the normal at contact {contact} is perpendicular to the contact plane"
+    )]
     EtaVanishes {
         /// Which contact (0-based).
         contact: usize,
@@ -144,7 +146,11 @@ impl FrictionBasis {
         let plane = (positions[1] - positions[0]).cross(&(positions[2] - positions[0]));
         let area_measure = plane.norm() / (big_l * big_l);
         check(
-            if area_measure.is_finite() { area_measure } else { 0.0 },
+            if area_measure.is_finite() {
+                area_measure
+            } else {
+                0.0
+            },
             FrictionBasisError::CollinearContacts,
         )?;
         let plane_normal = plane / plane.norm();
@@ -243,9 +249,7 @@ impl FrictionBasis {
     /// about the frame origin): `x_i u_i + y_i e_i`, tangent to `Π_i`.
     pub fn friction_forces(&self, w_t: &Screw) -> [Vector3; 3] {
         let xy = self.intensities(w_t);
-        std::array::from_fn(|i| {
-            self.xi[i].resultant * xy[i].0 + self.eta[i].resultant * xy[i].1
-        })
+        std::array::from_fn(|i| self.xi[i].resultant * xy[i].0 + self.eta[i].resultant * xy[i].1)
     }
 
     /// The 6×6 Klein matrix `M[r][c] = [B_r | D_c]` between

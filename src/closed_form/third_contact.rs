@@ -121,7 +121,11 @@ pub fn locate_third_contact(
             if cos.abs() <= GRAZE_COS {
                 return None;
             }
-            let push = if cos > 0.0 { axis.direction } else { -axis.direction };
+            let push = if cos > 0.0 {
+                axis.direction
+            } else {
+                -axis.direction
+            };
             let cos = cos.abs();
             let sin = push.cross(&normal).norm();
             Some(ThirdContactCandidate {

@@ -61,5 +61,185 @@ pub fn assert_close_screw(a: &Screw, b: &Screw, scale: Real, tol: Real, what: &s
 #[track_caller]
 pub fn assert_close(a: Real, b: Real, scale: Real, tol: Real, what: &str) {
     let err = (a - b).abs();
-    assert!(err <= tol * scale, "{what}: |{a:e} - {b:e}| = {err:e} > {tol:e} x {scale:e}");
+    assert!(
+        err <= tol * scale,
+        "{what}: |{a:e} - {b:e}| = {err:e} > {tol:e} x {scale:e}"
+    );
+}
+
+use screwgrasp::allocate::{Allocation, Status};
+use screwgrasp::{ContactModel, Grasp};
+
+/// What the independent check measured, all relative to the problem's own
+/// force scale (the larger of the load and the largest contact force) and
+/// that times its length scale (the contacts' spread about their centroid).
+#[derive(Debug, Clone, Copy)]
+pub struct Measured {
+    pub equilibrium: Real,
+    pub cone: Real,
+    pub bound: Real,
+    pub consistency: Real,
+}
+
+/// Recomputes equilibrium, cones, bounds and the reported fields of an
+/// optimal allocation from its forces, with nothing but the problem's data.
+pub fn measure(grasp: &Grasp, w: &Screw, margin: Real, a: &Allocation) -> Measured {
+    assert_eq!(a.status, Status::Optimal);
+    assert_eq!(a.contacts.len(), grasp.len());
+    let cs = grasp.contacts();
+    let centroid = cs.iter().map(|c| c.position).sum::<Vector3>() / cs.len() as Real;
+    let spread = cs
+        .iter()
+        .map(|c| (c.position - centroid).norm())
+        .fold(0.0, Real::max);
+    let spread = if spread > 0.0 { spread } else { 1.0 };
+    let fscale = a
+        .contacts
+        .iter()
+        .map(|f| f.force.norm())
+        .fold(w.resultant.norm(), Real::max);
+    let mut fsum = w.resultant;
+    let mut msum = w.moment - centroid.cross(&w.resultant);
+    let (mut cone, mut bound, mut consistency) = (0.0f64, 0.0f64, 0.0f64);
+    for (c, f) in cs.iter().zip(&a.contacts) {
+        let nu = c.normal.into_inner();
+        let force = nu * f.normal_force + f.tangential_force;
+        consistency = consistency
+            .max((force - f.force).norm())
+            .max(f.tangential_force.dot(&nu).abs());
+        fsum += force;
+        msum += (c.position - centroid).cross(&force) + nu * f.torsion;
+        let t = f.tangential_force.norm();
+        let keep = 1.0 - margin;
+        let v = match c.model {
+            ContactModel::Frictionless => t + f.torsion.abs() / spread,
+            ContactModel::Point { friction } => {
+                (t - keep * friction * f.normal_force).max(0.0) + f.torsion.abs() / spread
+            }
+            ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } => {
+                let (mu, g) = (keep * friction, keep * torsional_friction);
+                let excess_t = if mu > 0.0 { 0.0 } else { t };
+                let excess_tau = if g > 0.0 {
+                    0.0
+                } else {
+                    f.torsion.abs() / spread
+                };
+                let tn = if mu > 0.0 { t / mu } else { 0.0 };
+                let taun = if g > 0.0 { f.torsion / g } else { 0.0 };
+                let over = (tn.hypot(taun) - f.normal_force).max(0.0) * mu.max(1.0);
+                over + excess_t + excess_tau
+            }
+        };
+        cone = cone.max(v).max((-f.normal_force).max(0.0));
+        bound = bound.max((c.min_normal_force - f.normal_force).max(0.0));
+        if let Some(hi) = c.max_normal_force {
+            bound = bound.max((f.normal_force - hi).max(0.0));
+        }
+        assert!(
+            (0.0..=1.0).contains(&f.friction_usage),
+            "usage {}",
+            f.friction_usage
+        );
+    }
+    let equilibrium = (fsum.amax() / fscale).max(msum.amax() / (fscale * spread));
+    // The reported residual is the largest absolute component about the origin.
+    let about_origin: Screw = cs
+        .iter()
+        .zip(&a.contacts)
+        .map(|(c, f)| {
+            Screw::new(
+                f.force,
+                c.position.cross(&f.force) + c.normal.into_inner() * f.torsion,
+            )
+        })
+        .fold(*w, |s, x| s + x);
+    let res = a.residual.unwrap();
+    assert!(
+        (res - about_origin.to_vector6().amax()).abs()
+            <= 1e-12 * fscale * (1.0 + centroid.norm() + spread)
+    );
+    Measured {
+        equilibrium,
+        cone: cone / fscale,
+        bound: bound / fscale,
+        consistency: consistency / fscale,
+    }
+}
+
+/// Asserts an optimal allocation passes the independent check at `tol`.
+#[track_caller]
+pub fn assert_verified(
+    grasp: &Grasp,
+    w: &Screw,
+    margin: Real,
+    a: &Allocation,
+    tol: Real,
+    what: &str,
+) {
+    let m = measure(grasp, w, margin, a);
+    assert!(
+        m.equilibrium <= tol && m.cone <= tol && m.bound <= tol && m.consistency <= 1e-12,
+        "{what}: {m:?} (tolerance {tol:e})"
+    );
+}
+
+/// The power argument, written here independently: does `twist` (ω ; v(o))
+/// prove that no admissible contact forces balance `w`?
+pub fn certificate_holds(grasp: &Grasp, w: &Screw, margin: Real, twist: &Screw) -> bool {
+    let omega = twist.resultant;
+    let v_origin = twist.moment;
+    let p_ext = w.resultant.dot(&v_origin) + w.moment.dot(&omega);
+    let mut total = p_ext;
+    let mut size = p_ext.abs();
+    let cs = grasp.contacts();
+    let centroid = cs.iter().map(|c| c.position).sum::<Vector3>() / cs.len() as Real;
+    let spread = cs
+        .iter()
+        .map(|c| (c.position - centroid).norm())
+        .fold(0.0, Real::max);
+    // The twist's own speed scale: its spin times the grasp's size, or the
+    // fastest contact point.
+    let mut speed: Real = omega.norm() * spread;
+    let mut per_contact = Vec::new();
+    for c in grasp.contacts() {
+        let g = v_origin + omega.cross(&c.position); // velocity of the contact point
+        let nu = c.normal.into_inner();
+        let gn = g.dot(&nu);
+        let gt = (g - nu * gn).norm();
+        let spin = omega.dot(&nu);
+        let (mu, gamma) = match c.model {
+            ContactModel::Frictionless => (0.0, 0.0),
+            ContactModel::Point { friction } => (friction, 0.0),
+            ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } => (friction, torsional_friction),
+        };
+        let keep = 1.0 - margin;
+        // least power per newton of normal force
+        let least = gn - ((keep * mu * gt).powi(2) + (keep * gamma * spin).powi(2)).sqrt();
+        speed = speed.max(g.norm());
+        per_contact.push((least, c.min_normal_force, c.max_normal_force));
+    }
+    for (least, lo, hi) in per_contact {
+        let least = if least < 0.0 && least > -1e-9 * speed {
+            0.0
+        } else {
+            least
+        };
+        let p = if least >= 0.0 {
+            lo * least
+        } else {
+            match hi {
+                Some(h) => h * least,
+                None => return false,
+            }
+        };
+        total += p;
+        size += p.abs();
+    }
+    total > 1e-9 * size
 }

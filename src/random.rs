@@ -1,0 +1,202 @@
+//! Seeded random grasp problems, for tests, benchmarks, reports and
+//! `screwgrasp generate`.
+//!
+//! Contacts are placed on an object's surface (along random directions from
+//! its centre) with the inward surface normal; the load is a random force
+//! of about [`RandomSpec::load`] newtons plus a torque of about a third of
+//! load times size. The generator is ChaCha8 seeded from a `u64`, so a seed
+//! gives the same problem on every machine and rand release.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::contact::{Contact, ContactModel};
+use crate::grasp::Grasp;
+use crate::math::{Real, Rotation3, UnitVector3, Vector3};
+use crate::screw::{Screw, Wrench};
+use crate::shape::Shape;
+
+/// Which object the contacts are placed on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ShapeKind {
+    /// A sphere of radius `size`.
+    Sphere,
+    /// A rotated ellipsoid with semi-axes between 0.5 and 1.5 `size`.
+    Ellipsoid,
+    /// A rotated box with half extents between 0.5 and 1.5 `size`.
+    Box,
+    /// A capped cylinder of radius `size`, half height 0.5 to 2 `size`.
+    Cylinder,
+}
+
+impl ShapeKind {
+    /// All shapes.
+    pub const ALL: [ShapeKind; 4] = [
+        ShapeKind::Sphere,
+        ShapeKind::Ellipsoid,
+        ShapeKind::Box,
+        ShapeKind::Cylinder,
+    ];
+}
+
+/// Which contact models to draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModelMix {
+    /// Point contacts with Coulomb friction.
+    Point,
+    /// Soft fingers.
+    Soft,
+    /// Frictionless contacts.
+    Frictionless,
+    /// Each contact's model drawn at random (point, soft, frictionless in
+    /// the ratio 3 : 2 : 1).
+    Mixed,
+}
+
+/// What random problem to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RandomSpec {
+    /// The number of contacts.
+    pub contacts: usize,
+    /// The object.
+    pub shape: ShapeKind,
+    /// The contact models.
+    pub models: ModelMix,
+    /// μ is drawn uniformly from this range.
+    pub friction: (Real, Real),
+    /// The object's size (m).
+    pub size: Real,
+    /// The load's size (N).
+    pub load: Real,
+    /// Whether to draw normal-force bounds (a lower bound on some contacts,
+    /// a generous upper bound on others).
+    pub bounds: bool,
+}
+
+impl Default for RandomSpec {
+    /// Three point contacts on a 5 cm sphere, μ in [0.3, 1], a 10 N load.
+    fn default() -> RandomSpec {
+        RandomSpec {
+            contacts: 3,
+            shape: ShapeKind::Sphere,
+            models: ModelMix::Point,
+            friction: (0.3, 1.0),
+            size: 0.05,
+            load: 10.0,
+            bounds: false,
+        }
+    }
+}
+
+/// A drawn problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RandomProblem {
+    /// The contacts.
+    pub grasp: Grasp,
+    /// The external wrench (N, N·m about the origin).
+    pub external: Wrench,
+    /// The object the contacts lie on.
+    pub shape: Shape,
+}
+
+fn uniform_unit(rng: &mut ChaCha8Rng) -> Vector3 {
+    loop {
+        let v = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        let n = v.norm();
+        if n > 0.05 && n <= 1.0 {
+            return v / n;
+        }
+    }
+}
+
+fn draw_shape(rng: &mut ChaCha8Rng, kind: ShapeKind, size: Real) -> Option<Shape> {
+    let center = uniform_unit(rng) * rng.random_range(0.0..0.5 * size);
+    let rotation = Rotation3::from_axis_angle(
+        &UnitVector3::new_normalize(uniform_unit(rng)),
+        rng.random_range(0.0..std::f64::consts::PI),
+    );
+    let mut dims = || {
+        Vector3::new(
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+        ) * size
+    };
+    match kind {
+        ShapeKind::Sphere => Shape::sphere(center, size).ok(),
+        ShapeKind::Ellipsoid => Shape::ellipsoid(center, dims(), rotation).ok(),
+        ShapeKind::Box => Shape::cuboid(center, dims(), rotation).ok(),
+        ShapeKind::Cylinder => {
+            let h = rng.random_range(0.5..2.0) * size;
+            Shape::cylinder(center, uniform_unit(rng), size, h).ok()
+        }
+    }
+}
+
+/// Draws the problem `seed` of `spec`. Panics never; a degenerate draw
+/// (which the shapes above cannot produce) is redrawn.
+pub fn random_problem(spec: &RandomSpec, seed: u64) -> RandomProblem {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    loop {
+        if let Some(p) = try_draw(spec, &mut rng) {
+            return p;
+        }
+    }
+}
+
+fn try_draw(spec: &RandomSpec, rng: &mut ChaCha8Rng) -> Option<RandomProblem> {
+    let shape = draw_shape(rng, spec.shape, spec.size)?;
+    let center = shape.center();
+    let mut contacts = Vec::with_capacity(spec.contacts);
+    for _ in 0..spec.contacts.max(1) {
+        let d = uniform_unit(rng);
+        let hit = shape
+            .line_hits(&center, &d)
+            .into_iter()
+            .find(|h| h.t > 0.0)?;
+        let (lo, hi) = spec.friction;
+        let mu = if hi > lo {
+            rng.random_range(lo..hi)
+        } else {
+            lo
+        };
+        let model = match spec.models {
+            ModelMix::Point => ContactModel::Point { friction: mu },
+            ModelMix::Soft => ContactModel::Soft {
+                friction: mu,
+                torsional_friction: spec.size * rng.random_range(0.02..0.2),
+            },
+            ModelMix::Frictionless => ContactModel::Frictionless,
+            ModelMix::Mixed => match rng.random_range(0..6) {
+                0..=2 => ContactModel::Point { friction: mu },
+                3 | 4 => ContactModel::Soft {
+                    friction: mu,
+                    torsional_friction: spec.size * rng.random_range(0.02..0.2),
+                },
+                _ => ContactModel::Frictionless,
+            },
+        };
+        let mut c = Contact::new(hit.point, -hit.outward_normal.into_inner(), model).ok()?;
+        if spec.bounds {
+            if rng.random_bool(0.3) {
+                c.min_normal_force = spec.load * rng.random_range(0.0..0.2);
+            }
+            if rng.random_bool(0.5) {
+                c.max_normal_force =
+                    Some(spec.load * rng.random_range(1.0..20.0) + c.min_normal_force);
+            }
+        }
+        contacts.push(c);
+    }
+    let force = uniform_unit(rng) * spec.load * rng.random_range(0.5..1.5);
+    let torque = uniform_unit(rng) * spec.load * spec.size * rng.random_range(0.0..0.3);
+    Some(RandomProblem {
+        grasp: Grasp::new(contacts).ok()?,
+        external: Screw::wrench(force, torque),
+        shape,
+    })
+}

@@ -1,0 +1,619 @@
+//! The allocator against independent checks: equilibrium, cones and bounds
+//! recomputed from the returned forces; infeasibility certificates checked
+//! by the power argument; both paths against each other; the optimum
+//! against an independently built dual program and a brute-force search.
+
+mod common;
+
+use common::*;
+use rand::Rng;
+use screwgrasp::allocate::{
+    Objective, Path, PathChoice, Settings, Status, allocate, force_closure,
+    min_friction_for_closure,
+};
+use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
+use screwgrasp::{Contact, Grasp, Isometry3, Real, Screw, Vector3};
+
+/// The accuracy claimed for every optimal answer (relative, see `measure`).
+const TOL: Real = 1e-9;
+
+#[test]
+fn random_grasps_pass_the_independent_check() {
+    let mut counts = [0usize; 3];
+    let mut seed = 0;
+    for &n in &[2usize, 3, 4, 5, 8, 16, 32, 64] {
+        for shape in ShapeKind::ALL {
+            for models in [
+                ModelMix::Point,
+                ModelMix::Soft,
+                ModelMix::Mixed,
+                ModelMix::Frictionless,
+            ] {
+                for objective in Objective::ALL {
+                    for bounds in [false, true] {
+                        seed += 1;
+                        let spec = RandomSpec {
+                            contacts: n,
+                            shape,
+                            models,
+                            bounds,
+                            ..RandomSpec::default()
+                        };
+                        let p = random_problem(&spec, seed);
+                        let margin = if seed % 3 == 0 { 0.2 } else { 0.0 };
+                        let settings = Settings::default()
+                            .with_objective(objective)
+                            .with_friction_margin(margin);
+                        let a = allocate(&p.grasp, &p.external, &settings).unwrap();
+                        let what = format!(
+                            "seed {seed}: {n} contacts, {shape:?}, {models:?}, {objective}, bounds {bounds}"
+                        );
+                        match a.status {
+                            Status::Optimal => {
+                                assert_verified(&p.grasp, &p.external, margin, &a, TOL, &what);
+                                counts[0] += 1;
+                            }
+                            Status::Infeasible => {
+                                assert!(
+                                    certificate_holds(
+                                        &p.grasp,
+                                        &p.external,
+                                        margin,
+                                        &a.escape.unwrap()
+                                    ),
+                                    "{what}"
+                                );
+                                counts[1] += 1;
+                            }
+                            Status::SolverFailure => panic!("{what}: {:?}", a.trouble),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Both outcomes are exercised in numbers.
+    assert!(counts[0] > 400 && counts[1] > 200, "{counts:?}");
+}
+
+#[test]
+fn three_contact_paths_agree() {
+    let mut compared = 0;
+    let mut worst: Real = 0.0;
+    let mut seed = 10_000;
+    while compared < 1500 {
+        seed += 1;
+        let models = if seed % 2 == 0 {
+            ModelMix::Point
+        } else {
+            ModelMix::Soft
+        };
+        let objective = Objective::ALL[(seed % 3) as usize];
+        let spec = RandomSpec {
+            contacts: 3,
+            shape: ShapeKind::ALL[(seed % 4) as usize],
+            models,
+            bounds: seed % 5 == 0,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed);
+        let settings = Settings::default().with_objective(objective);
+        let Ok(screw) = allocate(
+            &p.grasp,
+            &p.external,
+            &settings.with_path(PathChoice::Screw),
+        ) else {
+            continue; // the screw path does not apply (singular or ill-conditioned basis)
+        };
+        let general = allocate(
+            &p.grasp,
+            &p.external,
+            &settings.with_path(PathChoice::General),
+        )
+        .unwrap();
+        assert_eq!(screw.path, Path::Screw);
+        assert_eq!(screw.status, general.status, "seed {seed}");
+        if screw.status == Status::Optimal {
+            let (s, g) = (
+                screw.objective_value.unwrap(),
+                general.objective_value.unwrap(),
+            );
+            let rel = (s - g).abs() / g.abs().max(1e-300);
+            worst = worst.max(rel);
+            assert!(
+                rel <= 1e-7,
+                "seed {seed} {objective}: screw {s} general {g} ({rel:e})"
+            );
+            assert_verified(&p.grasp, &p.external, 0.0, &screw, TOL, "screw path");
+        } else {
+            assert!(certificate_holds(
+                &p.grasp,
+                &p.external,
+                0.0,
+                &screw.escape.unwrap()
+            ));
+        }
+        compared += 1;
+    }
+    println!("worst relative objective difference: {worst:e}");
+}
+
+#[test]
+fn auto_uses_the_screw_path_and_falls_back_where_it_must() {
+    let tripod = |z: Real, mu: Real| {
+        let contacts = (0..3)
+            .map(|k| {
+                let a = k as Real * 2.0 * std::f64::consts::PI / 3.0;
+                let p = Vector3::new(a.cos() * 0.05, a.sin() * 0.05, z);
+                Contact::point(p, -p, mu).unwrap()
+            })
+            .collect();
+        Grasp::new(contacts).unwrap()
+    };
+    let g = Screw::wrench(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
+    let a = allocate(&tripod(-0.02, 0.5), &g, &Settings::default()).unwrap();
+    assert_eq!(a.path, Path::Screw);
+    // The planar tripod: coplanar normals, so the general path, and it says why.
+    let planar = allocate(&tripod(0.0, 0.5), &g, &Settings::default()).unwrap();
+    assert_eq!(planar.status, Status::Optimal);
+    assert!(
+        matches!(
+            planar.path.fallback().map(|f| f.code()),
+            Some("coplanar_normals")
+        ),
+        "{:?}",
+        planar.path
+    );
+    assert_verified(&tripod(0.0, 0.5), &g, 0.0, &planar, TOL, "planar tripod");
+    // Asking for the screw path there is an error, not a silent switch.
+    let e = allocate(
+        &tripod(0.0, 0.5),
+        &g,
+        &Settings::default().with_path(PathChoice::Screw),
+    )
+    .unwrap_err();
+    assert_eq!(e.field, "path");
+    // A frictionless finger among three: general path.
+    let mut contacts = tripod(-0.02, 0.5).contacts().to_vec();
+    contacts[1].model = screwgrasp::ContactModel::Frictionless;
+    let a = allocate(&Grasp::new(contacts).unwrap(), &g, &Settings::default()).unwrap();
+    assert!(matches!(
+        a.path.fallback().map(|f| f.code()),
+        Some("no_friction")
+    ));
+}
+
+#[test]
+fn infeasible_for_every_cause_with_a_verified_escape() {
+    let v = Vector3::new;
+    let gravity = Screw::wrench(v(0.0, 0.0, -9.81), Vector3::zeros());
+    let ring = |z: Real, r: Real, k: usize| -> Vec<Vector3> {
+        (0..k)
+            .map(|i| {
+                let a = i as Real * 2.0 * std::f64::consts::PI / k as Real + 0.3;
+                v(a.cos() * r, a.sin() * r, z)
+            })
+            .collect()
+    };
+    let points = |ps: Vec<Vector3>, mu: Real| -> Grasp {
+        Grasp::new(
+            ps.into_iter()
+                .map(|p| Contact::point(p, -p, mu).unwrap())
+                .collect(),
+        )
+        .unwrap()
+    };
+    let cases: Vec<(&str, Grasp, Screw)> = vec![
+        (
+            // All contacts under the object pushing up; the load lifts it.
+            "all contacts on one side",
+            Grasp::new(
+                ring(-0.05, 0.03, 4)
+                    .into_iter()
+                    .map(|p| Contact::point(p, v(0.0, 0.0, 1.0), 0.8).unwrap())
+                    .collect(),
+            )
+            .unwrap(),
+            Screw::wrench(v(0.0, 0.0, 5.0), Vector3::zeros()),
+        ),
+        // Fingers above the equator: their cones point down; tan 30° is needed.
+        (
+            "friction too small",
+            points(ring(0.025, 0.0433, 3), 0.3),
+            gravity,
+        ),
+        (
+            "force limits too low",
+            Grasp::new(
+                ring(-0.025, 0.0433, 3)
+                    .into_iter()
+                    .map(|p| {
+                        Contact::point(p, -p, 0.5)
+                            .unwrap()
+                            .with_normal_force_bounds(0.0, Some(1.0))
+                            .unwrap()
+                    })
+                    .collect(),
+            )
+            .unwrap(),
+            Screw::wrench(v(0.0, 0.0, -50.0), Vector3::zeros()),
+        ),
+        (
+            // Every normal passes through the centre: no torque about it.
+            "frictionless against torque",
+            Grasp::new(
+                ring(-0.02, 0.045, 7)
+                    .into_iter()
+                    .chain(ring(0.02, 0.045, 3))
+                    .map(|p| Contact::frictionless(p, -p).unwrap())
+                    .collect(),
+            )
+            .unwrap(),
+            Screw::wrench(Vector3::zeros(), v(0.0, 0.0, 0.1)),
+        ),
+    ];
+    for (what, grasp, w) in cases {
+        for path in [PathChoice::Auto, PathChoice::General] {
+            let a = allocate(&grasp, &w, &Settings::default().with_path(path)).unwrap();
+            assert_eq!(
+                a.status,
+                Status::Infeasible,
+                "{what} ({path:?}): {:?}",
+                a.trouble
+            );
+            assert!(a.contacts.is_empty() && a.objective_value.is_none() && a.residual.is_none());
+            assert!(
+                certificate_holds(&grasp, &w, 0.0, &a.escape.unwrap()),
+                "{what}"
+            );
+        }
+    }
+    // The escape of the lifted object is upward: v(c) along +z.
+    let grasp = Grasp::new(
+        ring(-0.05, 0.03, 4)
+            .into_iter()
+            .map(|p| Contact::point(p, v(0.0, 0.0, 1.0), 0.8).unwrap())
+            .collect(),
+    )
+    .unwrap();
+    let a = allocate(
+        &grasp,
+        &Screw::wrench(v(0.0, 0.0, 5.0), Vector3::zeros()),
+        &Settings::default(),
+    )
+    .unwrap();
+    let t = a.escape.unwrap();
+    let centroid = v(0.0, 0.0, -0.05);
+    assert!(t.moment_at(&centroid).z > 0.0);
+}
+
+#[test]
+fn scaling_the_load_scales_the_forces() {
+    let mut r = rng(70);
+    for seed in 0..200u64 {
+        let spec = RandomSpec {
+            contacts: 3 + (seed as usize % 6),
+            models: ModelMix::Soft,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed + 300);
+        let k: Real = 10f64.powf(r.random_range(-3.0..3.0));
+        let s = Settings::default().with_objective(Objective::MinForceNorm); // unique optimum
+        let a = allocate(&p.grasp, &p.external, &s).unwrap();
+        let b = allocate(&p.grasp, &(p.external * k), &s).unwrap();
+        assert_eq!(a.status, b.status);
+        if a.status != Status::Optimal {
+            continue;
+        }
+        let fscale = a
+            .contacts
+            .iter()
+            .map(|c| c.force.norm())
+            .fold(0.0, Real::max);
+        // Unique optimum; pinned to about the square root of the solver's
+        // gap (1e-12) near a cone's apex: compare at 1e-5 of the largest force.
+        for (x, y) in a.contacts.iter().zip(&b.contacts) {
+            assert!(
+                (x.force * k - y.force).norm() <= 1e-5 * fscale * k,
+                "seed {seed}, k = {k}"
+            );
+        }
+        assert_close(
+            b.objective_value.unwrap(),
+            a.objective_value.unwrap() * k * k,
+            b.objective_value.unwrap(),
+            1e-7,
+            "objective scales by k²",
+        );
+    }
+}
+
+#[test]
+fn a_rigid_motion_of_the_problem_moves_the_forces() {
+    let mut r = rng(71);
+    for seed in 0..200u64 {
+        let spec = RandomSpec {
+            contacts: 3 + (seed as usize % 5),
+            shape: ShapeKind::Box,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed + 600);
+        let g: Isometry3 = isometry(&mut r, 2.0);
+        let moved = Grasp::new(
+            p.grasp
+                .contacts()
+                .iter()
+                .map(|c| {
+                    let mut m = *c;
+                    m.position = g * nalgebra::Point3::from(c.position).coords;
+                    m.position = (g * nalgebra::Point3::from(c.position)).coords;
+                    m.normal = nalgebra::Unit::new_normalize(g.rotation * c.normal.into_inner());
+                    m
+                })
+                .collect(),
+        )
+        .unwrap();
+        let w = p.external.transform(&g);
+        for objective in Objective::ALL {
+            let s = Settings::default().with_objective(objective);
+            let a = allocate(&p.grasp, &p.external, &s).unwrap();
+            let b = allocate(&moved, &w, &s).unwrap();
+            assert_eq!(a.status, b.status, "seed {seed}");
+            if a.status == Status::Optimal {
+                let (x, y) = (a.objective_value.unwrap(), b.objective_value.unwrap());
+                assert!(
+                    (x - y).abs() <= 1e-7 * x.abs().max(1e-12),
+                    "seed {seed} {objective}: {x} vs {y}"
+                );
+                if objective == Objective::MinForceNorm {
+                    let fscale = a
+                        .contacts
+                        .iter()
+                        .map(|c| c.force.norm())
+                        .fold(0.0, Real::max);
+                    for (ca, cb) in a.contacts.iter().zip(&b.contacts) {
+                        // The quadratic optimum is unique, but an interior-point
+                        // method pins contacts near a cone's apex only to about
+                        // the square root of its gap (1e-12): 1e-6.
+                        let d = (g.rotation * ca.force - cb.force).norm() / fscale;
+                        assert!(
+                            d <= 1e-5,
+                            "seed {seed}: forces differ by {d:e} of the largest"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn more_friction_never_needs_more_force_and_a_margin_never_less() {
+    for seed in 0..300u64 {
+        let spec = RandomSpec {
+            contacts: 3 + (seed as usize % 4),
+            models: if seed % 2 == 0 {
+                ModelMix::Point
+            } else {
+                ModelMix::Soft
+            },
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed + 900);
+        let solve = |grasp: &Grasp, margin: Real| {
+            let a = allocate(
+                grasp,
+                &p.external,
+                &Settings::default().with_friction_margin(margin),
+            )
+            .unwrap();
+            (a.status, a.objective_value)
+        };
+        let base = solve(&p.grasp, 0.0);
+        let more = solve(&scale_friction(&p.grasp, 1.5), 0.0);
+        let margin = solve(&p.grasp, 0.25);
+        if let (Status::Optimal, Some(b)) = base {
+            let (st, m) = more;
+            assert_eq!(
+                st,
+                Status::Optimal,
+                "seed {seed}: more friction lost feasibility"
+            );
+            assert!(m.unwrap() <= b * (1.0 + 1e-7), "seed {seed}: {m:?} > {b}");
+            if let (Status::Optimal, Some(g)) = margin {
+                assert!(
+                    g >= b * (1.0 - 1e-7),
+                    "seed {seed}: margin lowered the force {g} < {b}"
+                );
+            }
+        } else {
+            // infeasible without a margin stays infeasible with one
+            assert_ne!(margin.0, Status::Optimal, "seed {seed}");
+        }
+    }
+}
+
+fn scale_friction(grasp: &Grasp, k: Real) -> Grasp {
+    Grasp::new(
+        grasp
+            .contacts()
+            .iter()
+            .map(|c| {
+                let mut c = *c;
+                c.model = match c.model {
+                    screwgrasp::ContactModel::Point { friction } => {
+                        screwgrasp::ContactModel::Point {
+                            friction: friction * k,
+                        }
+                    }
+                    screwgrasp::ContactModel::Soft {
+                        friction,
+                        torsional_friction,
+                    } => screwgrasp::ContactModel::Soft {
+                        friction: friction * k,
+                        torsional_friction: torsional_friction * k,
+                    },
+                    m => m,
+                };
+                c
+            })
+            .collect(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn millimetres_and_kilonewtons_solve_to_the_same_relative_accuracy() {
+    for seed in 0..150u64 {
+        let spec = RandomSpec {
+            contacts: 3 + (seed as usize % 8),
+            models: ModelMix::Mixed,
+            bounds: seed % 2 == 0,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed + 1200);
+        // (length factor, force factor): mm and mN; m and kN; km and MN.
+        for (lf, ff) in [(1e3, 1e3), (1.0, 1e-3), (1e-3, 1e6), (1e3, 1e-3)] {
+            let scaled = Grasp::new(
+                p.grasp
+                    .contacts()
+                    .iter()
+                    .map(|c| {
+                        let mut c = *c;
+                        c.position *= lf;
+                        if let screwgrasp::ContactModel::Soft {
+                            friction,
+                            torsional_friction,
+                        } = c.model
+                        {
+                            c.model = screwgrasp::ContactModel::Soft {
+                                friction,
+                                torsional_friction: torsional_friction * lf,
+                            };
+                        }
+                        c.min_normal_force *= ff;
+                        c.max_normal_force = c.max_normal_force.map(|m| m * ff);
+                        c
+                    })
+                    .collect(),
+            )
+            .unwrap();
+            let w = Screw::wrench(p.external.resultant * ff, p.external.moment * ff * lf);
+            for objective in Objective::ALL {
+                let s = Settings::default().with_objective(objective);
+                let a = allocate(&p.grasp, &p.external, &s).unwrap();
+                let b = allocate(&scaled, &w, &s).unwrap();
+                assert_eq!(a.status, b.status, "seed {seed}, factors {lf} {ff}");
+                if a.status == Status::Optimal {
+                    assert_verified(
+                        &scaled,
+                        &w,
+                        0.0,
+                        &b,
+                        TOL,
+                        &format!("seed {seed} x({lf}, {ff})"),
+                    );
+                    let unit = if objective == Objective::MinForceNorm {
+                        ff * ff
+                    } else {
+                        ff
+                    };
+                    let (x, y) = (
+                        a.objective_value.unwrap() * unit,
+                        b.objective_value.unwrap(),
+                    );
+                    assert!(
+                        (x - y).abs() <= 1e-7 * x.abs().max(1e-300),
+                        "seed {seed} {objective}: {x} vs {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_zero_load_needs_no_force() {
+    for seed in 0..50u64 {
+        let spec = RandomSpec {
+            contacts: 1 + (seed as usize % 7),
+            models: ModelMix::Mixed,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed + 1500);
+        for objective in Objective::ALL {
+            let a = allocate(
+                &p.grasp,
+                &Screw::ZERO,
+                &Settings::default().with_objective(objective),
+            )
+            .unwrap();
+            assert_eq!(a.status, Status::Optimal);
+            for c in &a.contacts {
+                assert!(c.force.norm() <= 1e-9 && c.torsion.abs() <= 1e-9, "{c:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn force_closure_and_the_friction_it_needs() {
+    let ring = |z: Real, k: usize| -> Vec<Vector3> {
+        (0..k)
+            .map(|i| {
+                let a = i as Real * 2.0 * std::f64::consts::PI / k as Real;
+                Vector3::new(
+                    a.cos() * (0.0025 - z * z).sqrt(),
+                    a.sin() * (0.0025 - z * z).sqrt(),
+                    z,
+                )
+            })
+            .collect()
+    };
+    let grasp = |ps: Vec<Vector3>, mu: Real| {
+        Grasp::new(
+            ps.into_iter()
+                .map(|p| Contact::point(p, -p, mu).unwrap())
+                .collect(),
+        )
+        .unwrap()
+    };
+    // The equatorial tripod on a sphere: every normal through the centre, so
+    // no friction resists a torque about the vertical... but with friction
+    // the tangential forces do, and any μ > 0 closes it.
+    let fc = force_closure(&grasp(ring(0.0, 3), 0.5));
+    assert!(fc.is_force_closure && fc.rank == 6);
+    assert!(fc.margin.unwrap() > 0.0 && fc.margin.unwrap() <= 1.0);
+    let mu = min_friction_for_closure(&grasp(ring(0.0, 3), 0.5)).unwrap();
+    assert!(mu < 1e-5, "{mu}");
+    // 30° below the equator: the cones must reach horizontal: μ* = tan 30°.
+    let mu = min_friction_for_closure(&grasp(ring(-0.025, 3), 0.5)).unwrap();
+    assert!((mu - (30f64).to_radians().tan()).abs() < 1e-5, "{mu}");
+    // Frictionless contacts on a sphere never resist torque about its centre.
+    let f = Grasp::new(
+        ring(0.01, 7)
+            .into_iter()
+            .chain(ring(-0.03, 5))
+            .map(|p| Contact::frictionless(p, -p).unwrap())
+            .collect(),
+    )
+    .unwrap();
+    let fc = force_closure(&f);
+    assert!(!fc.is_force_closure && fc.rank < 6);
+    // Two opposed fingers: rank 5 at best (no torque about their line).
+    let pinch = grasp(
+        vec![Vector3::new(0.05, 0.0, 0.0), Vector3::new(-0.05, 0.0, 0.0)],
+        1.0,
+    );
+    let fc = force_closure(&pinch);
+    assert!(!fc.is_force_closure && fc.rank == 5, "{fc:?}");
+    // Closure implies every random load is held.
+    let closed = grasp(ring(-0.01, 4), 0.6);
+    assert!(force_closure(&closed).is_force_closure);
+    let mut r = rng(72);
+    for _ in 0..100 {
+        let w = Screw::wrench(vec3(&mut r, 50.0), vec3(&mut r, 2.0));
+        let a = allocate(&closed, &w, &Settings::default()).unwrap();
+        assert_eq!(a.status, Status::Optimal);
+    }
+}
