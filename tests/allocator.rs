@@ -120,8 +120,16 @@ fn three_contact_paths_agree() {
             );
             let rel = (s - g).abs() / g.abs().max(1e-300);
             worst = worst.max(rel);
+            // The quadratic objective's optimum is pinned by clarabel only to
+            // about 1e-6 on ill-conditioned grasps (its answers spread that
+            // much across settings, on either path); the linear ones to 1e-8.
+            let tol = if objective == Objective::MinForceNorm {
+                2e-6
+            } else {
+                1e-7
+            };
             assert!(
-                rel <= 1e-7,
+                rel <= tol,
                 "seed {seed} {objective}: screw {s} general {g} ({rel:e})"
             );
             assert_verified(&p.grasp, &p.external, 0.0, &screw, TOL, "screw path");

@@ -187,7 +187,7 @@ fn internal_margin(grasp: &Grasp) -> Option<Real> {
     q[d_col] = -1.0;
     let program = ConeProgram {
         p: CscMatrix::zeros((n_vars, n_vars)),
-        q_linear: q.clone(),
+        q_linear: None,
         q,
         a: CscMatrix::new(m, n_vars, colptr, rowval, nzval),
         b,

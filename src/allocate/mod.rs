@@ -39,17 +39,22 @@
 
 mod baseline;
 mod closure;
+mod compare;
 mod model;
 mod polish;
 mod reusable;
 mod screw_path;
 mod solve;
+pub mod tuning;
 mod types;
 mod verify;
+mod wrench_space;
 
 pub use baseline::solve_baseline;
-pub use closure::{ForceClosure, force_closure, min_friction_for_closure};
+pub use closure::{FORCE_CLOSURE_TOL, ForceClosure, force_closure, min_friction_for_closure};
+pub use compare::{AnalyticComparison, compare_with_analytic};
 pub use reusable::ReusableAllocator;
+pub use screw_path::SCREW_MIN_CONDITIONING;
 pub use types::{
     Allocation, ContactForce, Fallback, Objective, Path, PathChoice, Settings, SolverTrouble,
     Status, Twist,
@@ -97,7 +102,7 @@ pub fn allocate(
     let mut allocation = match settings.path {
         PathChoice::General => model::solve_general(grasp, external, settings),
         PathChoice::Screw => match screw_path::ScrewPath::new(grasp, external, settings) {
-            Ok(path) => path.solve(grasp, external, settings),
+            Ok(path) => path.solve(grasp, external, settings, false),
             Err(reason) => {
                 return Err(InputError::new(
                     "path",
@@ -107,7 +112,7 @@ pub fn allocate(
         },
         PathChoice::Auto => match screw_path::ScrewPath::new(grasp, external, settings) {
             Ok(path) => {
-                let a = path.solve(grasp, external, settings);
+                let a = path.solve(grasp, external, settings, true);
                 if a.status == Status::SolverFailure {
                     let mut g = model::solve_general(grasp, external, settings);
                     g.path = Path::GeneralFallback(Fallback::ScrewPathFailed);

@@ -25,6 +25,7 @@ use super::polish::Local;
 use super::solve::{self, ConeProgram, CscBuilder, Outcome, Verdict};
 use super::types::{Allocation, ContactForce, Objective, Path, Settings, SolverTrouble, Status};
 use super::verify;
+use super::wrench_space::WrenchLayout;
 use crate::contact::ContactModel;
 use crate::grasp::Grasp;
 use crate::math::{Real, Vector3};
@@ -339,7 +340,7 @@ impl Layout {
         ConeProgram {
             p,
             q,
-            q_linear,
+            q_linear: Some(q_linear),
             a,
             b,
             cones: self.cones.clone(),
@@ -493,20 +494,98 @@ pub(crate) fn judge(
             }
             _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
         },
+        Outcome::Unbounded { .. } => Verdict::Trouble(SolverTrouble::UnboundedObjective),
         Outcome::Trouble(t) => Verdict::Trouble(*t),
     }
 }
 
+/// The general path's program: in wrench space for the linear objectives
+/// (see `wrench_space.rs`, faster), in contact-force space for the
+/// quadratic one.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum General {
+    Primal(Layout),
+    Wrench(WrenchLayout),
+}
+
+impl General {
+    pub(crate) fn new(grasp: &Grasp, settings: &Settings) -> General {
+        match settings.objective {
+            Objective::MinForceNorm => General::Primal(Layout::new(grasp, settings)),
+            _ => General::Wrench(WrenchLayout::new(grasp, settings)),
+        }
+    }
+
+    pub(crate) fn program(
+        &self,
+        grasp: &Grasp,
+        external: &Wrench,
+        settings: &Settings,
+        scaling: &Scaling,
+    ) -> ConeProgram {
+        match self {
+            General::Primal(l) => l.program(grasp, external, settings, scaling),
+            General::Wrench(l) => l.program(grasp, external, settings, scaling),
+        }
+    }
+
+    pub(crate) fn judge(
+        &self,
+        grasp: &Grasp,
+        external: &Wrench,
+        settings: &Settings,
+        scaling: &Scaling,
+        outcome: &Outcome,
+    ) -> Verdict {
+        match self {
+            General::Primal(l) => judge(l, grasp, external, settings, scaling, outcome),
+            General::Wrench(l) => l.judge(grasp, external, settings, scaling, outcome),
+        }
+    }
+
+    /// The contact variables of a solution: from `x` in the primal form,
+    /// from the dual `z` in the wrench-space form.
+    pub(crate) fn locals(&self, x: &[Real], z: &[Real]) -> Vec<Local> {
+        match self {
+            General::Primal(l) => l.locals(x),
+            General::Wrench(l) => l.locals(z),
+        }
+    }
+}
+
 /// The general path, fresh: build, solve (fast settings, then robust ones
-/// if the answer does not verify), judge.
+/// if the answer does not verify), judge. Should the wrench-space program
+/// not conclude (its unbounded directions, the escape twists, are now and
+/// then too blurred to verify), the same problem is solved once more in
+/// contact-force space.
 pub(crate) fn solve_general(grasp: &Grasp, external: &Wrench, settings: &Settings) -> Allocation {
     let scaling = Scaling::of(grasp, external);
-    let layout = Layout::new(grasp, settings);
-    let program = layout.program(grasp, external, settings, &scaling);
-    let run = solve::run_ladder(&program, settings.max_iterations, |o| {
-        judge(&layout, grasp, external, settings, &scaling, o)
-    });
+    let general = General::new(grasp, settings);
+    let run = run_general(&general, grasp, external, settings, &scaling);
+    let run = match (&run.verdict, &general) {
+        (Verdict::Trouble(_), General::Wrench(_)) => {
+            let primal = General::Primal(Layout::new(grasp, settings));
+            let mut second = run_general(&primal, grasp, external, settings, &scaling);
+            second.iterations += run.iterations;
+            second.attempts += run.attempts;
+            second
+        }
+        _ => run,
+    };
     run.into_allocation(settings.objective, Path::General)
+}
+
+fn run_general(
+    general: &General,
+    grasp: &Grasp,
+    external: &Wrench,
+    settings: &Settings,
+    scaling: &Scaling,
+) -> solve::Run {
+    let program = general.program(grasp, external, settings, scaling);
+    solve::run_ladder(&program, settings.max_iterations, |o| {
+        general.judge(grasp, external, settings, scaling, o)
+    })
 }
 
 impl solve::Run {

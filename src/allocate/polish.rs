@@ -76,7 +76,7 @@ impl Frame {
 
     /// The 6 × 4 block of the scaled grasp matrix for `(n, a1, a2, b)`
     /// (columns the model does not have are zero).
-    fn block(&self) -> M64 {
+    pub(crate) fn block(&self) -> M64 {
         let mut g = M64::zeros();
         let put = |g: &mut M64, k: usize, f: Vector3, m: Vector3| {
             for i in 0..3 {

@@ -53,8 +53,11 @@ pub(crate) struct ScrewPath {
     n_vars: usize,
     z_col: Option<usize>,
     /// Tangential forces (scaled): `t_i = t0[i] + Σ_j cols[j][i] x_j`.
+    /// `t0` depends on the load, `cols` only on the geometry.
     t0: [Vector3; 3],
     cols: Vec<[Vector3; 3]>,
+    /// The §5 basis in the scaled frame.
+    basis: FrictionBasis,
 }
 
 impl ScrewPath {
@@ -96,9 +99,7 @@ impl ScrewPath {
         let z_col = minmax.then_some(n_vars);
 
         // The affine map, column by column: W_T = W − Σ n_j N_j − Σ g_j b_j Ω N_j.
-        let (fs, ts) = scaling.scaled_wrench(external);
-        let w = Screw::new(-fs, -ts);
-        let t0 = basis.friction_forces(&w);
+        let t0 = load_term(&basis, &scaling, external);
         let mut cols = Vec::with_capacity(n_vars);
         for j in 0..3 {
             let nu = contacts[j].normal.into_inner();
@@ -122,62 +123,108 @@ impl ScrewPath {
             z_col,
             t0,
             cols,
+            basis,
         })
+    }
+
+    /// The same grasp under another load: only the force scale and the
+    /// constant term of the map change.
+    pub(crate) fn reload(&mut self, grasp: &Grasp, external: &Wrench) {
+        self.scaling = Scaling::of(grasp, external);
+        self.t0 = load_term(&self.basis, &self.scaling, external);
+    }
+
+    /// The load-dependent data: `b` (the cone rows' constants and the
+    /// bounds) and `q` (which carries `t0` for the quadratic objective).
+    pub(crate) fn load_vectors(
+        &self,
+        grasp: &Grasp,
+        settings: &Settings,
+    ) -> (Vec<Real>, Vec<Real>) {
+        let f = self.scaling.force;
+        let nv = self.n_vars + usize::from(self.z_col.is_some());
+        let mut b = Vec::with_capacity(16);
+        for i in 0..3 {
+            b.push(0.0);
+            for e in [self.frames[i].0, self.frames[i].1] {
+                b.push(e.dot(&self.t0[i]) / self.mu[i]);
+            }
+            if self.b_col[i].is_some() {
+                b.push(0.0);
+            }
+        }
+        for c in grasp.contacts() {
+            if c.min_normal_force > 0.0 {
+                b.push(-c.min_normal_force / f);
+            }
+            if let Some(hi) = c.max_normal_force {
+                b.push((hi / f).min(BOUND_CAP));
+            }
+            if self.z_col.is_some() {
+                b.push(0.0);
+            }
+        }
+        let mut q = vec![0.0; nv];
+        match settings.objective {
+            Objective::MinNormalSum => q[..3].fill(1.0),
+            Objective::MinMaxNormal => {
+                if let Some(z) = self.z_col {
+                    q[z] = 1.0;
+                }
+            }
+            Objective::MinForceNorm => {
+                for (j, qj) in q.iter_mut().enumerate().take(self.n_vars) {
+                    *qj = 2.0
+                        * (0..3)
+                            .map(|i| self.cols[j][i].dot(&self.t0[i]))
+                            .sum::<Real>();
+                }
+            }
+        }
+        (b, q)
     }
 
     /// The cone program: rows are the three contacts' cones (in contact
     /// order), then one nonnegative cone of bound and min-max rows.
     pub(crate) fn program(&self, grasp: &Grasp, settings: &Settings) -> ConeProgram {
-        let f = self.scaling.force;
         let nv = self.n_vars + usize::from(self.z_col.is_some());
-        // Dense rows (few and short), then CSC with a pattern that depends
-        // only on the structure.
-        let mut rows: Vec<(Vec<(usize, Real)>, Real)> = Vec::new();
-        let mut cones = Vec::new();
+        // Sparse rows (few and short), then CSC with a pattern that depends
+        // only on the structure; b and q come from `load_vectors`.
+        let mut rows: Vec<Vec<(usize, Real)>> = Vec::with_capacity(16);
+        let mut cones = Vec::with_capacity(4);
         for i in 0..3 {
-            rows.push((vec![(i, -1.0)], 0.0));
+            rows.push(vec![(i, -1.0)]);
             for e in [self.frames[i].0, self.frames[i].1] {
                 let inv = 1.0 / self.mu[i];
-                let entries = (0..self.n_vars)
-                    .map(|j| (j, -inv * e.dot(&self.cols[j][i])))
-                    .collect();
-                rows.push((entries, inv * e.dot(&self.t0[i])));
+                rows.push(
+                    (0..self.n_vars)
+                        .map(|j| (j, -inv * e.dot(&self.cols[j][i])))
+                        .collect(),
+                );
             }
             if let Some(b) = self.b_col[i] {
-                rows.push((vec![(b, -1.0)], 0.0));
+                rows.push(vec![(b, -1.0)]);
             }
             cones.push(SupportedConeT::SecondOrderConeT(self.kinds[i].cone_dim()));
         }
         let first_nonneg = rows.len();
         for (i, c) in grasp.contacts().iter().enumerate() {
             if c.min_normal_force > 0.0 {
-                rows.push((vec![(i, -1.0)], -c.min_normal_force / f));
+                rows.push(vec![(i, -1.0)]);
             }
-            if let Some(hi) = c.max_normal_force {
-                rows.push((vec![(i, 1.0)], (hi / f).min(BOUND_CAP)));
+            if c.max_normal_force.is_some() {
+                rows.push(vec![(i, 1.0)]);
             }
             if let Some(z) = self.z_col {
-                rows.push((vec![(i, 1.0), (z, -1.0)], 0.0));
+                rows.push(vec![(i, 1.0), (z, -1.0)]);
             }
         }
         if rows.len() > first_nonneg {
             cones.push(SupportedConeT::NonnegativeConeT(rows.len() - first_nonneg));
         }
-        let b = rows.iter().map(|(_, b)| *b).collect();
-        let a = csc_from_rows(rows.len(), nv, rows.iter().map(|(e, _)| e.as_slice()));
-
-        let mut q = vec![0.0; nv];
+        let a = csc_from_rows(rows.len(), nv, rows.iter().map(|e| e.as_slice()));
+        let (b, q) = self.load_vectors(grasp, settings);
         let p = match settings.objective {
-            Objective::MinNormalSum => {
-                q[..3].fill(1.0);
-                CscMatrix::zeros((nv, nv))
-            }
-            Objective::MinMaxNormal => {
-                if let Some(z) = self.z_col {
-                    q[z] = 1.0;
-                }
-                CscMatrix::zeros((nv, nv))
-            }
             Objective::MinForceNorm => {
                 // Σ n_i² + ‖t0_i + T_i x‖²: P = 2 (D + Σ T_iᵀ T_i), q = 2 Σ T_iᵀ t0_i.
                 let m = self.n_vars;
@@ -187,20 +234,17 @@ impl ScrewPath {
                         let tt: Real = (0..3).map(|i| self.cols[j][i].dot(&self.cols[k][i])).sum();
                         *v = 2.0 * (tt + if j == k && j < 3 { 1.0 } else { 0.0 });
                     }
-                    q[j] = 2.0
-                        * (0..3)
-                            .map(|i| self.cols[j][i].dot(&self.t0[i]))
-                            .sum::<Real>();
                 }
                 upper_triangle(&dense, nv)
             }
+            _ => CscMatrix::zeros((nv, nv)),
         };
         let mut q_linear = vec![0.0; nv];
         q_linear[..3].fill(1.0);
         ConeProgram {
             p,
             q,
-            q_linear,
+            q_linear: Some(q_linear),
             a,
             b,
             cones,
@@ -288,23 +332,40 @@ impl ScrewPath {
                     _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
                 }
             }
+            Outcome::Unbounded { .. } => Verdict::Trouble(SolverTrouble::UnboundedObjective),
             Outcome::Trouble(t) => Verdict::Trouble(*t),
         }
     }
 
     /// Solves (fast, then robust settings if needed) and judges.
+    /// With `strict`, only clean answers are taken (no last, relaxed rung):
+    /// where the screw path would need one, the general path is the better
+    /// place to go.
     pub(crate) fn solve(
         &self,
         grasp: &Grasp,
         external: &Wrench,
         settings: &Settings,
+        strict: bool,
     ) -> Allocation {
         let program = self.program(grasp, settings);
-        let run = solve::run_ladder(&program, settings.max_iterations, |o| {
+        let ladder = if strict {
+            solve::Ladder::Strict
+        } else {
+            solve::Ladder::Full
+        };
+        let run = solve::run_ladder_with(&program, settings.max_iterations, ladder, |o| {
             self.judge(grasp, external, settings, o)
         });
         run.into_allocation(settings.objective, Path::Screw)
     }
+}
+
+/// The constant term `t0` of the §5 map: the tangential forces that make up
+/// the scaled load when every normal force and torsion is zero.
+fn load_term(basis: &FrictionBasis, scaling: &Scaling, external: &Wrench) -> [Vector3; 3] {
+    let (fs, ts) = scaling.scaled_wrench(external);
+    basis.friction_forces(&Screw::new(-fs, -ts))
 }
 
 /// A CSC matrix from sparse rows (each row's entries by column). Every

@@ -2,29 +2,45 @@
 //!
 //! # Settings, by measurement
 //!
-//! Measured with `cargo bench --bench clarabel_settings` (which also
-//! prints the accuracy of each candidate) on seeded random grasps:
-//! 3 to 64 contacts on spheres, boxes, cylinders and ellipsoids, every
-//! model and objective, millimetre to kilometre scales, near-singular
-//! ones included. The numbers are in that bench's header and in the
-//! README; the choice:
+//! `cargo bench --bench clarabel_settings` solves 75 problems (3 to 64
+//! contacts, every shape, model and objective, with and without bounds, in
+//! millimetres and millinewtons, metres and newtons, kilometres and
+//! meganewtons, plus nearly planar tripods with μ from 0.01 to 5) with each
+//! candidate on the general path, and prints how many clarabel solved to
+//! full accuracy, the mean iterations, the worst violation of its raw and of
+//! the polished answer, and the worst objective error against a 1e-12
+//! solve. Measured on this 2-core machine (batch times are medians; the
+//! machine is noisy, ±10 %):
 //!
-//! - `verbose = false`: printing costs time and allocations.
-//! - `presolve_enable = false`: it never triggers on these cones, and data
-//!   updates (the reusable allocator) need it off.
-//! - `iterative_refinement_enable = false` and
-//!   `static_regularization_enable = false` for the first attempt: together
-//!   a third faster at the same iteration counts, and on the scaled problem
-//!   every answer still passed the independent check. Where one does not
-//!   (or clarabel stops early), the second attempt uses clarabel's own
-//!   defaults with refinement and regularisation on.
-//! - Tolerances: `tol_feas = tol_gap_abs = tol_gap_rel = 1e-9` on the
-//!   scaled problem, one decade tighter than the defaults: it costs about
-//!   one iteration and gives the headroom the independent check needs
-//!   (equilibrium and cones to 1e-9 of the load).
-//! - `equilibrate_enable` stays on: after our own scaling it changes
-//!   little, but it is what rescues the rare badly scaled friction
-//!   coefficient (μ = 5 beside μ = 0.01).
+//! | settings (all: verbose, presolve off) | solved | iterations | raw worst | objective error | batch |
+//! |---|---|---|---|---|---|
+//! | clarabel defaults | 65/75 | 10.37 | 2.6e-7 | 6.3e-7 | 35.2 ms |
+//! | iterative refinement off | 65/75 | 10.37 | 2.6e-7 | 6.3e-7 | 24.2 ms |
+//! | static regularisation off | 65/75 | 10.37 | 2.6e-7 | 6.3e-7 | 27.7 ms |
+//! | both off | 64/75 | 10.27 | 2.6e-7 | 6.3e-7 | 23.2 ms |
+//! | both off, tolerances 1e-9 | 64/75 | 10.95 | 1.0e-8 | 7.2e-9 | 24.3 ms |
+//! | both off, tolerances 1e-10 | 62/75 | 11.68 | 2.6e-9 | 6.2e-9 | 25.4 ms |
+//! | both off, no equilibration | 65/75 | 9.43 | 7.3e-8 | 2.4e-7 | 20.9 ms |
+//! | both off, tolerances 1e-9, no equilibration (chosen) | 65/75 | 10.21 | 3.5e-9 | 7.6e-9 | |
+//!
+//! (The ten unsolved are infeasible problems; every polished answer was
+//! within 1.1e-15 of feasibility.) The choice:
+//!
+//! - `verbose = false`, `presolve_enable = false` (presolve never triggers
+//!   on these cones, and the reusable allocator's data updates need it off).
+//! - `iterative_refinement_enable = false`, `static_regularization_enable =
+//!   false`: together a third faster at the same iteration counts.
+//! - `equilibrate_enable = false`: fewer iterations, and on the wrench-space
+//!   program it avoided the stalls (reduced accuracy) it caused on some
+//!   three-contact grasps; our own scaling already brings the data to order
+//!   one. The robust attempt keeps it on.
+//! - Tolerances 1e-9 (see [`gap_tolerance`] and [`feasibility_tolerance`]):
+//!   the wrench-space program's forces are its dual variables, and at
+//!   clarabel's default 1e-8 their objective was off by up to 6e-7.
+//!
+//! When the first attempt does not conclude, the robust attempt uses
+//! clarabel's defaults (refinement, regularisation, equilibration on) with
+//! the same tolerances and twice the iterations.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -38,8 +54,9 @@ use crate::math::Real;
 pub(crate) struct ConeProgram {
     pub p: CscMatrix<Real>,
     pub q: Vec<Real>,
-    /// `Σ n` as a linear objective: what certificates are re-derived with.
-    pub q_linear: Vec<Real>,
+    /// `Σ n` as a linear objective, what blurred certificates are re-derived
+    /// with; `None` where the objective is linear already.
+    pub q_linear: Option<Vec<Real>>,
     pub a: CscMatrix<Real>,
     pub b: Vec<Real>,
     pub cones: Vec<SupportedConeT<Real>>,
@@ -91,27 +108,35 @@ impl ConeProgram {
 
     /// The same constraints with the linear objective `q_linear`, for a
     /// clean infeasibility certificate.
-    fn linear(&self) -> ConeProgram {
-        let n = self.q.len();
-        ConeProgram {
+    fn linear(&self) -> Option<ConeProgram> {
+        let q = self.q_linear.clone()?;
+        let n = q.len();
+        Some(ConeProgram {
             p: CscMatrix::zeros((n, n)),
-            q: self.q_linear.clone(),
-            q_linear: self.q_linear.clone(),
+            q,
+            q_linear: None,
             a: self.a.clone(),
             b: self.b.clone(),
             cones: self.cones.clone(),
-        }
+        })
     }
 }
 
 /// What clarabel said, before any check of ours.
 #[derive(Clone, Debug)]
 pub(crate) enum Outcome {
-    /// Solved: the primal point `x`; `almost` when only to clarabel's
-    /// reduced tolerances.
-    Solved { x: Vec<Real>, almost: bool },
+    /// Solved: the primal point `x` and the dual `z`; `almost` when only
+    /// to clarabel's reduced tolerances.
+    Solved {
+        x: Vec<Real>,
+        z: Vec<Real>,
+        almost: bool,
+    },
     /// Primal infeasible: the certificate `z`; `almost` as above.
     Infeasible { z: Vec<Real>, almost: bool },
+    /// Dual infeasible (the objective is unbounded below): the direction
+    /// `x`; `almost` as above.
+    Unbounded { x: Vec<Real>, almost: bool },
     /// Anything else.
     Trouble(SolverTrouble),
 }
@@ -144,12 +169,23 @@ pub(crate) struct Run {
     pub attempts: u32,
 }
 
-/// The duality-gap tolerance: 1e-9 for linear objectives; 1e-12 for the
-/// quadratic one, whose optimum is unique but pinned only to about the
-/// square root of the gap (1e-9 left forces off by 3e-5 relative; 1e-12
-/// brings them to 1e-9 for about two more iterations).
+/// The duality-gap tolerance: 1e-9 for the linear objectives (solved in
+/// wrench space, whose dual variables are the forces: at clarabel's default
+/// 1e-8 their objective was off by up to 6e-7, at 1e-9 by 7e-9); 1e-12
+/// for the quadratic one, whose optimum is unique but pinned only to
+/// about the square root of the gap near a cone's apex (1e-9 left forces
+/// off by 3e-5 relative; 1e-12 brings them to about 1e-7).
 fn gap_tolerance(quadratic: bool) -> Real {
     if quadratic { 1e-12 } else { 1e-9 }
+}
+
+/// The feasibility tolerance: 1e-9 for the wrench-space program (its
+/// feasibility residual is the forces' optimality) and 1e-10 for the
+/// quadratic one: the polish removes any residual, but moves the forces by
+/// as much, and the squared objective feels that twice over (at 1e-8 the
+/// two paths' objectives differed by 2e-7 on near-singular grasps).
+fn feasibility_tolerance(quadratic: bool) -> Real {
+    if quadratic { 1e-10 } else { 1e-9 }
 }
 
 /// Settings for the first, fast attempt (see the module documentation).
@@ -159,7 +195,8 @@ pub(crate) fn fast_settings(max_iter: u32, quadratic: bool) -> DefaultSettings<R
         presolve_enable: false,
         iterative_refinement_enable: false,
         static_regularization_enable: false,
-        tol_feas: 1e-9,
+        equilibrate_enable: quadratic,
+        tol_feas: feasibility_tolerance(quadratic),
         tol_gap_abs: gap_tolerance(quadratic),
         tol_gap_rel: gap_tolerance(quadratic),
         max_iter,
@@ -173,7 +210,7 @@ pub(crate) fn robust_settings(max_iter: u32, quadratic: bool) -> DefaultSettings
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
-        tol_feas: 1e-9,
+        tol_feas: feasibility_tolerance(quadratic),
         tol_gap_abs: gap_tolerance(quadratic),
         tol_gap_rel: gap_tolerance(quadratic),
         max_iter: max_iter.saturating_mul(2),
@@ -182,22 +219,30 @@ pub(crate) fn robust_settings(max_iter: u32, quadratic: bool) -> DefaultSettings
 }
 
 /// Reads a finished solver's status and solution.
+///
+/// "Almost solved" (clarabel's reduced tolerances) counts as solved when the
+/// duality gap reached [`ACCEPTED_GAP`] (then only feasibility fell short,
+/// which the polish repairs and the check verifies); an almost-certificate
+/// of infeasibility is as good as a full one, since we verify it ourselves.
 pub(crate) fn outcome_of(solver: &DefaultSolver<Real>) -> Outcome {
     let s = &solver.solution;
     match s.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Outcome::Solved {
             x: s.x.clone(),
-            almost: s.status == SolverStatus::AlmostSolved,
+            z: s.z.clone(),
+            almost: s.status == SolverStatus::AlmostSolved
+                && !(solver.info.gap_rel <= ACCEPTED_GAP),
         },
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             Outcome::Infeasible {
                 z: s.z.clone(),
-                almost: s.status == SolverStatus::AlmostPrimalInfeasible,
+                almost: false,
             }
         }
-        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-            Outcome::Trouble(SolverTrouble::UnboundedObjective)
-        }
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => Outcome::Unbounded {
+            x: s.x.clone(),
+            almost: false,
+        },
         SolverStatus::MaxIterations => Outcome::Trouble(SolverTrouble::MaxIterations),
         SolverStatus::MaxTime => Outcome::Trouble(SolverTrouble::MaxTime),
         SolverStatus::InsufficientProgress => Outcome::Trouble(SolverTrouble::InsufficientProgress),
@@ -206,6 +251,9 @@ pub(crate) fn outcome_of(solver: &DefaultSolver<Real>) -> Outcome {
         | SolverStatus::CallbackTerminated => Outcome::Trouble(SolverTrouble::NumericalError),
     }
 }
+
+/// The relative duality gap at which a solution counts as optimal.
+pub(crate) const ACCEPTED_GAP: Real = 1e-9;
 
 /// Builds a solver for `program` and solves it once.
 pub(crate) fn run_once(program: &ConeProgram, settings: DefaultSettings<Real>) -> (Outcome, u32) {
@@ -229,7 +277,9 @@ impl Outcome {
     pub(crate) fn is_almost(&self) -> bool {
         matches!(
             self,
-            Outcome::Solved { almost: true, .. } | Outcome::Infeasible { almost: true, .. }
+            Outcome::Solved { almost: true, .. }
+                | Outcome::Infeasible { almost: true, .. }
+                | Outcome::Unbounded { almost: true, .. }
         )
     }
 }
@@ -249,6 +299,26 @@ pub(crate) fn run_ladder(
     max_iter: u32,
     judge: impl Fn(&Outcome) -> Verdict,
 ) -> Run {
+    run_ladder_with(program, max_iter, Ladder::Full, judge)
+}
+
+/// How far down the ladder to go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Ladder {
+    /// Every rung, the last one (clarabel's defaults) taking an answer
+    /// that is only almost solved when nothing better comes.
+    Full,
+    /// Fast and robust rungs only, clean answers only.
+    Strict,
+}
+
+/// [`run_ladder`] with a choice of how far to go.
+pub(crate) fn run_ladder_with(
+    program: &ConeProgram,
+    max_iter: u32,
+    ladder: Ladder,
+    judge: impl Fn(&Outcome) -> Verdict,
+) -> Run {
     let (outcome, iterations) = run_once(program, fast_settings(max_iter, program.is_quadratic()));
     let mut run = Run {
         verdict: judge(&outcome),
@@ -264,11 +334,12 @@ pub(crate) fn run_ladder(
     ) {
         return run;
     }
-    retry(program, max_iter, judge, run.iterations)
+    retry_with(program, max_iter, ladder, judge, run.iterations)
 }
 
 /// Re-solves the constraints with the linear objective after an unverified
-/// infeasibility claim; true (and `run` updated) when that proves it.
+/// infeasibility claim (or, on the robust rung, any inconclusive answer);
+/// true (and `run` updated) when that proves infeasibility.
 fn certify(
     program: &ConeProgram,
     outcome: &Outcome,
@@ -278,17 +349,20 @@ fn certify(
     judge: &impl Fn(&Outcome) -> Verdict,
     run: &mut Run,
 ) -> bool {
-    let claimed =
-        matches!(outcome, Outcome::Infeasible { .. }) && !matches!(verdict, Verdict::Infeasible(_));
-    if !claimed {
+    // The fast rung asks only after a claimed infeasibility; the robust rung
+    // after any inconclusive answer (a quadratic objective can also stall on
+    // an infeasible problem instead of proving it so).
+    let claimed = !matches!(verdict, Verdict::Infeasible(_))
+        && (matches!(outcome, Outcome::Infeasible { .. }) || (robust && !verdict.is_conclusive()));
+    let Some(linear) = program.linear().filter(|_| claimed) else {
         return false;
-    }
+    };
     let settings = if robust {
         robust_settings(max_iter, false)
     } else {
         fast_settings(max_iter, false)
     };
-    let (second, iterations) = run_once(&program.linear(), settings);
+    let (second, iterations) = run_once(&linear, settings);
     run.iterations += iterations;
     run.attempts += 1;
     if let Outcome::Infeasible { .. } = second {
@@ -302,9 +376,10 @@ fn certify(
 }
 
 /// The robust attempt after earlier ones that cost `spent` iterations.
-pub(crate) fn retry(
+fn retry_with(
     program: &ConeProgram,
     max_iter: u32,
+    ladder: Ladder,
     judge: impl Fn(&Outcome) -> Verdict,
     spent: u32,
 ) -> Run {
@@ -315,9 +390,42 @@ pub(crate) fn retry(
         iterations: spent + iterations,
         attempts: 2,
     };
+    if run.verdict.is_conclusive() && !outcome.is_almost() {
+        return run;
+    }
     let verdict = run.verdict.clone();
-    certify(
+    if certify(
         program, &outcome, &verdict, max_iter, true, &judge, &mut run,
-    );
+    ) {
+        return run;
+    }
+    if ladder == Ladder::Strict {
+        if outcome.is_almost() {
+            run.verdict = Verdict::Trouble(SolverTrouble::InsufficientProgress);
+        }
+        return run;
+    }
+    // Last: clarabel's defaults as they are (tolerances 1e-8). The tighter
+    // gap of the quadratic objective now and then stalls ("insufficient
+    // progress") at the very end. An answer only almost solved (gap above
+    // ACCEPTED_GAP, up to clarabel's reduced 5e-5) is kept only if nothing
+    // better comes: it is verified feasible, its objective a little high.
+    let (last, iterations) = run_once(program, relaxed_settings(max_iter));
+    let last_verdict = judge(&last);
+    run.iterations += iterations;
+    run.attempts += 1;
+    if last_verdict.is_conclusive() && (!last.is_almost() || !run.verdict.is_conclusive()) {
+        run.verdict = last_verdict;
+    }
     run
+}
+
+/// clarabel's defaults with verbose and presolve off: the last resort.
+pub(crate) fn relaxed_settings(max_iter: u32) -> DefaultSettings<Real> {
+    DefaultSettings {
+        verbose: false,
+        presolve_enable: false,
+        max_iter: max_iter.saturating_mul(2),
+        ..DefaultSettings::default()
+    }
 }

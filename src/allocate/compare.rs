@@ -1,0 +1,68 @@
+//! The optimum beside the analytic allocation, for three contacts.
+
+use super::types::{Allocation, Status};
+use crate::closed_form::{AnalyticAllocation, FrictionBasisError, analytic_allocation};
+use crate::contact::Contact;
+use crate::grasp::Grasp;
+use crate::math::Real;
+use crate::screw::{Screw, Wrench};
+
+/// What the cone program's optimum gains over the paper's closed forms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyticComparison {
+    /// The analytic allocation (§4 normal forces, §5 friction forces).
+    pub analytic: AnalyticAllocation,
+    /// The optimum's normal-force sum (N), when optimal.
+    pub optimum_normal_sum: Option<Real>,
+    /// `(analytic − optimum) / analytic` normal-force sums: the fraction of
+    /// squeezing the optimum saves (negative where the analytic allocation
+    /// squeezes less, which it can only do by slipping or pulling).
+    pub saving: Option<Real>,
+    /// The largest difference (N) between the tangential forces §5 assigns
+    /// at the optimum's normal forces and torsions,
+    /// `W_T = −w_ext − Σ n_i N_i − Σ τ_i Ω N_i`, and the optimiser's own:
+    /// a consistency check that is at rounding level.
+    pub optimum_check: Option<Real>,
+}
+
+/// Compares `allocation` (of three contacts holding the object against
+/// `external`) with the analytic allocation. `None` unless the grasp has
+/// exactly three contacts; `Some(Err)` names the singular configuration
+/// where the closed forms do not exist.
+pub fn compare_with_analytic(
+    grasp: &Grasp,
+    external: &Wrench,
+    friction_margin: Real,
+    allocation: &Allocation,
+) -> Option<Result<AnalyticComparison, FrictionBasisError>> {
+    let &[c0, c1, c2] = grasp.contacts() else {
+        return None;
+    };
+    let contacts: [Contact; 3] = [c0, c1, c2];
+    Some(
+        analytic_allocation(&contacts, external, friction_margin).map(|analytic| {
+            let optimal = allocation.status == Status::Optimal && allocation.contacts.len() == 3;
+            let optimum_normal_sum =
+                optimal.then(|| allocation.contacts.iter().map(|c| c.normal_force).sum());
+            let saving = optimum_normal_sum
+                .map(|opt: Real| (analytic.normal_sum - opt) / analytic.normal_sum);
+            let optimum_check = optimal.then(|| {
+                let w_t = (0..3).fold(-*external, |w, i| {
+                    let c = &allocation.contacts[i];
+                    w - contacts[i].normal_line() * c.normal_force
+                        - Screw::couple(contacts[i].normal.into_inner() * c.torsion)
+                });
+                let t = analytic.basis.friction_forces(&w_t);
+                (0..3)
+                    .map(|i| (t[i] - allocation.contacts[i].tangential_force).norm())
+                    .fold(0.0, Real::max)
+            });
+            AnalyticComparison {
+                analytic,
+                optimum_normal_sum,
+                saving,
+                optimum_check,
+            }
+        }),
+    )
+}
