@@ -49,7 +49,7 @@ fn problems(n: usize) -> Vec<(Grasp, Screw)> {
 fn configure(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
     let mut g = c.benchmark_group("allocator");
     g.warm_up_time(Duration::from_secs(1));
-    g.measurement_time(Duration::from_secs(3));
+    g.measurement_time(Duration::from_secs(5));
     g
 }
 

@@ -195,7 +195,7 @@ fn bench(c: &mut Criterion) {
         );
     }
     // The first-attempt settings the allocator uses, for the record.
-    let chosen = chosen_settings(&Settings::default());
+    let chosen = chosen_settings(&problems[0].0, &problems[0].1, &Settings::default());
     println!(
         "chosen: refinement {}, static reg {}, tol_feas {:e}, tol_gap {:e}\n",
         chosen.iterative_refinement_enable,

@@ -186,6 +186,7 @@ fn internal_margin(grasp: &Grasp) -> Option<Real> {
     let mut q = vec![0.0; n_vars];
     q[d_col] = -1.0;
     let program = ConeProgram {
+        form: solve::Form::Contact,
         p: CscMatrix::zeros((n_vars, n_vars)),
         q_linear: None,
         q,
@@ -198,13 +199,13 @@ fn internal_margin(grasp: &Grasp) -> Option<Real> {
         Outcome::Solved { x, .. } => x.get(d_col).copied().filter(|d| d.is_finite()),
         _ => None,
     };
-    let (first, _) = solve::run_once(&program, solve::fast_settings(100, false));
+    let (first, _) = solve::run_once(&program, solve::fast_settings(&program, 100));
     if let Some(d) = d_of(&first) {
         return Some(d.min(1.0));
     }
     if matches!(first, Outcome::Infeasible { .. }) {
         return None;
     }
-    let (second, _) = solve::run_once(&program, solve::robust_settings(100, false));
+    let (second, _) = solve::run_once(&program, solve::robust_settings(&program, 100));
     d_of(&second).map(|d| d.min(1.0))
 }

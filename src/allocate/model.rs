@@ -338,6 +338,7 @@ impl Layout {
             q_linear[slot.col] = 1.0;
         }
         ConeProgram {
+            form: solve::Form::Contact,
             p,
             q,
             q_linear: Some(q_linear),

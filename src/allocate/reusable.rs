@@ -408,7 +408,7 @@ fn new_solver(program: &ConeProgram, settings: &Settings) -> Kept {
         &program.a,
         &program.b,
         &program.cones,
-        solve::fast_settings(settings.max_iterations, program.is_quadratic()),
+        solve::fast_settings(program, settings.max_iterations),
     )
     .ok()
 }

@@ -242,6 +242,7 @@ impl ScrewPath {
         let mut q_linear = vec![0.0; nv];
         q_linear[..3].fill(1.0);
         ConeProgram {
+            form: solve::Form::Screw,
             p,
             q,
             q_linear: Some(q_linear),

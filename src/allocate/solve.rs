@@ -30,13 +30,15 @@
 //!   on these cones, and the reusable allocator's data updates need it off).
 //! - `iterative_refinement_enable = false`, `static_regularization_enable =
 //!   false`: together a third faster at the same iteration counts.
-//! - `equilibrate_enable = false`: fewer iterations, and on the wrench-space
-//!   program it avoided the stalls (reduced accuracy) it caused on some
-//!   three-contact grasps; our own scaling already brings the data to order
-//!   one. The robust attempt keeps it on.
-//! - Tolerances 1e-9 (see [`gap_tolerance`] and [`feasibility_tolerance`]):
-//!   the wrench-space program's forces are its dual variables, and at
-//!   clarabel's default 1e-8 their objective was off by up to 6e-7.
+//! - `equilibrate_enable = false` for the wrench-space program: fewer
+//!   iterations, and it avoided the stalls (reduced accuracy) equilibration
+//!   caused on some three-contact grasps; our own scaling already brings the
+//!   data to order one. The other forms keep it on: on the screw path it
+//!   saved an iteration in nine (7.81 against 8.81 on the bench's 16
+//!   three-contact grasps, with its 1e-8 tolerances).
+//! - Tolerances per form (see [`tolerances`]): 1e-9 in wrench space, whose
+//!   forces are its dual variables (at clarabel's default 1e-8 their
+//!   objective was off by up to 6e-7).
 //!
 //! When the first attempt does not conclude, the robust attempt uses
 //! clarabel's defaults (refinement, regularisation, equilibration on) with
@@ -52,6 +54,8 @@ use crate::math::Real;
 /// minimise `½ xᵀ P x + qᵀ x` subject to `A x + s = b`, `s ∈ cones`.
 #[derive(Clone, Debug)]
 pub(crate) struct ConeProgram {
+    /// Which formulation this is (the settings depend on it).
+    pub form: Form,
     pub p: CscMatrix<Real>,
     pub q: Vec<Real>,
     /// `Σ n` as a linear objective, what blurred certificates are re-derived
@@ -112,6 +116,7 @@ impl ConeProgram {
         let q = self.q_linear.clone()?;
         let n = q.len();
         Some(ConeProgram {
+            form: self.form,
             p: CscMatrix::zeros((n, n)),
             q,
             q_linear: None,
@@ -120,6 +125,18 @@ impl ConeProgram {
             cones: self.cones.clone(),
         })
     }
+}
+
+/// The formulations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Form {
+    /// The general path in wrench space (linear objectives).
+    Wrench,
+    /// The general path in contact-force space (the quadratic objective,
+    /// and the fallback), and the force-closure margin program.
+    Contact,
+    /// The three-contact screw path.
+    Screw,
 }
 
 /// What clarabel said, before any check of ours.
@@ -169,50 +186,55 @@ pub(crate) struct Run {
     pub attempts: u32,
 }
 
-/// The duality-gap tolerance: 1e-9 for the linear objectives (solved in
-/// wrench space, whose dual variables are the forces: at clarabel's default
-/// 1e-8 their objective was off by up to 6e-7, at 1e-9 by 7e-9); 1e-12
-/// for the quadratic one, whose optimum is unique but pinned only to
-/// about the square root of the gap near a cone's apex (1e-9 left forces
-/// off by 3e-5 relative; 1e-12 brings them to about 1e-7).
-fn gap_tolerance(quadratic: bool) -> Real {
-    if quadratic { 1e-12 } else { 1e-9 }
-}
-
-/// The feasibility tolerance: 1e-9 for the wrench-space program (its
-/// feasibility residual is the forces' optimality) and 1e-10 for the
-/// quadratic one: the polish removes any residual, but moves the forces by
-/// as much, and the squared objective feels that twice over (at 1e-8 the
-/// two paths' objectives differed by 2e-7 on near-singular grasps).
-fn feasibility_tolerance(quadratic: bool) -> Real {
-    if quadratic { 1e-10 } else { 1e-9 }
+/// The tolerances `(feasibility, duality gap)` for a program.
+///
+/// - Wrench space (linear objectives): 1e-9 and 1e-9. Its dual variables
+///   are the forces; at clarabel's default 1e-8 their objective was off by
+///   up to 6e-7, at 1e-9 by 7e-9.
+/// - The quadratic objective (either primal form): 1e-10 and 1e-12. Its
+///   optimum is unique but pinned only to about the square root of the gap
+///   near a cone's apex (1e-9 left forces off by 3e-5; 1e-12 brings them to
+///   about 1e-7), and the polish moves forces by the feasibility residual,
+///   which the squared objective feels twice over.
+/// - Otherwise (the screw path, the contact-force fallback): clarabel's
+///   1e-8; the polish removes the residual, and the objective is then
+///   accurate to about 1e-8.
+fn tolerances(program: &ConeProgram) -> (Real, Real) {
+    match (program.form, program.is_quadratic()) {
+        (_, true) => (1e-10, 1e-12),
+        (Form::Wrench, false) => (1e-9, 1e-9),
+        _ => (1e-8, 1e-8),
+    }
 }
 
 /// Settings for the first, fast attempt (see the module documentation).
-pub(crate) fn fast_settings(max_iter: u32, quadratic: bool) -> DefaultSettings<Real> {
+pub(crate) fn fast_settings(program: &ConeProgram, max_iter: u32) -> DefaultSettings<Real> {
+    let (feas, gap) = tolerances(program);
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
         iterative_refinement_enable: false,
         static_regularization_enable: false,
-        equilibrate_enable: quadratic,
-        tol_feas: feasibility_tolerance(quadratic),
-        tol_gap_abs: gap_tolerance(quadratic),
-        tol_gap_rel: gap_tolerance(quadratic),
+        equilibrate_enable: program.form != Form::Wrench,
+        tol_feas: feas,
+        tol_gap_abs: gap,
+        tol_gap_rel: gap,
         max_iter,
         ..DefaultSettings::default()
     }
 }
 
-/// Settings for the second, robust attempt: clarabel's defaults (refinement
-/// and regularisation on) with the same tolerances.
-pub(crate) fn robust_settings(max_iter: u32, quadratic: bool) -> DefaultSettings<Real> {
+/// Settings for the robust attempt: clarabel's defaults (refinement,
+/// regularisation and equilibration on) with the same tolerances and twice
+/// the iterations.
+pub(crate) fn robust_settings(program: &ConeProgram, max_iter: u32) -> DefaultSettings<Real> {
+    let (feas, gap) = tolerances(program);
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
-        tol_feas: feasibility_tolerance(quadratic),
-        tol_gap_abs: gap_tolerance(quadratic),
-        tol_gap_rel: gap_tolerance(quadratic),
+        tol_feas: feas,
+        tol_gap_abs: gap,
+        tol_gap_rel: gap,
         max_iter: max_iter.saturating_mul(2),
         ..DefaultSettings::default()
     }
@@ -319,7 +341,7 @@ pub(crate) fn run_ladder_with(
     ladder: Ladder,
     judge: impl Fn(&Outcome) -> Verdict,
 ) -> Run {
-    let (outcome, iterations) = run_once(program, fast_settings(max_iter, program.is_quadratic()));
+    let (outcome, iterations) = run_once(program, fast_settings(program, max_iter));
     let mut run = Run {
         verdict: judge(&outcome),
         iterations,
@@ -358,9 +380,9 @@ fn certify(
         return false;
     };
     let settings = if robust {
-        robust_settings(max_iter, false)
+        robust_settings(&linear, max_iter)
     } else {
-        fast_settings(max_iter, false)
+        fast_settings(&linear, max_iter)
     };
     let (second, iterations) = run_once(&linear, settings);
     run.iterations += iterations;
@@ -383,8 +405,7 @@ fn retry_with(
     judge: impl Fn(&Outcome) -> Verdict,
     spent: u32,
 ) -> Run {
-    let (outcome, iterations) =
-        run_once(program, robust_settings(max_iter, program.is_quadratic()));
+    let (outcome, iterations) = run_once(program, robust_settings(program, max_iter));
     let mut run = Run {
         verdict: judge(&outcome),
         iterations: spent + iterations,

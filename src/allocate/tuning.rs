@@ -30,12 +30,16 @@ pub struct RawSolve {
     pub objective: Option<Real>,
 }
 
-/// The settings the allocator's first attempt uses, for comparison.
-pub fn chosen_settings(settings: &Settings) -> DefaultSettings<Real> {
-    super::solve::fast_settings(
-        settings.max_iterations,
-        settings.objective == super::types::Objective::MinForceNorm,
-    )
+/// The settings the allocator's first attempt uses on the general path for
+/// this problem, for comparison.
+pub fn chosen_settings(
+    grasp: &Grasp,
+    external: &Wrench,
+    settings: &Settings,
+) -> DefaultSettings<Real> {
+    let scaling = Scaling::of(grasp, external);
+    let program = General::new(grasp, settings).program(grasp, external, settings, &scaling);
+    super::solve::fast_settings(&program, settings.max_iterations)
 }
 
 /// Builds the general path's scaled program (wrench space for the linear

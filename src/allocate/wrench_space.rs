@@ -31,7 +31,7 @@ use clarabel::solver::SupportedConeT;
 
 use super::model::{BOUND_CAP, Kind, Scaling, twist_from_multipliers};
 use super::polish::{Frame, Local};
-use super::solve::{ConeProgram, CscBuilder, Outcome, Verdict};
+use super::solve::{self, ConeProgram, CscBuilder, Outcome, Verdict};
 use super::types::{Objective, Settings, SolverTrouble};
 use super::verify;
 use crate::grasp::Grasp;
@@ -219,6 +219,7 @@ impl WrenchLayout {
             }
         }
         ConeProgram {
+            form: solve::Form::Wrench,
             p: CscMatrix::zeros((self.n_vars, self.n_vars)),
             q: self.q(grasp, external, scaling),
             q_linear: None,
