@@ -34,6 +34,7 @@ pub mod dual;
 pub mod error;
 pub mod grasp;
 pub mod math;
+pub mod problem;
 pub mod random;
 pub mod screw;
 pub mod shape;

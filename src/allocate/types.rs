@@ -14,8 +14,11 @@ use crate::screw::Screw;
 /// `[w | T] = f · v(o) + m · ω`, is the power.
 pub type Twist = Screw;
 
-/// What to minimise.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// What to minimise. (De)serialises as its name in the problem format.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// The sum of the normal forces `Σ n_i` (N): the least total squeeze.
     #[default]

@@ -1,0 +1,280 @@
+//! `screwgrasp batch`: many problems in parallel, one solution per line.
+//!
+//! Inputs are streamed: problems are read, solved (rayon, `--jobs`
+//! threads) and written in chunks of [`CHUNK`], in input order, so memory
+//! stays flat however many there are. A bad problem gives a line with
+//! `"status": "invalid_input"` and does not stop the batch.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use screwgrasp::allocate::{Status, allocate};
+use screwgrasp::problem::{MAX_FILE_BYTES, Problem, SolutionOut};
+use serde::Serialize;
+
+use super::{Exit, Failure, shown};
+
+/// Problems solved (in parallel) and written per chunk.
+const CHUNK: usize = 256;
+
+/// Solve many problems in parallel: INPUT is problem files, directories of
+/// `*.json` files, or `.jsonl` files with one problem per line. Writes one
+/// JSON solution per line (with `file`, and `line` for `.jsonl` input) and
+/// ends with a summary on stderr.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Examples:\n  screwgrasp batch problems --out solutions.jsonl\n  screwgrasp batch grasps.jsonl --jobs 2 | jq -c 'select(.status == \"infeasible\") | .file'\n\nExit code: 0 if every problem was solved or proven infeasible, 1 if any ran into solver trouble, 2 if any was invalid."
+)]
+pub struct Args {
+    /// Problem files, directories of *.json, or .jsonl files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Write the solutions here instead of to stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Threads to solve with (default: one per core).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    jobs: Option<u32>,
+}
+
+/// One problem to solve.
+enum Item {
+    File(PathBuf),
+    Line {
+        file: String,
+        line: usize,
+        text: String,
+    },
+    /// An input that could not even be read.
+    Broken {
+        file: String,
+        line: Option<usize>,
+        error: String,
+    },
+}
+
+#[derive(Serialize)]
+struct Solved<'a> {
+    file: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<usize>,
+    #[serde(flatten)]
+    solution: SolutionOut,
+}
+
+#[derive(Serialize)]
+struct Invalid<'a> {
+    file: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<usize>,
+    status: &'static str,
+    error: String,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Optimal,
+    Infeasible,
+    SolverFailure,
+    Invalid,
+}
+
+fn solve(file: &str, line: Option<usize>, problem: Result<Problem, String>) -> (String, Kind) {
+    let invalid = |error: String| {
+        let l = Invalid {
+            file,
+            line,
+            status: "invalid_input",
+            error,
+        };
+        (serde_json::to_string(&l).unwrap_or_default(), Kind::Invalid)
+    };
+    let problem = match problem {
+        Ok(p) => p,
+        Err(e) => return invalid(e),
+    };
+    match allocate(&problem.grasp, &problem.external, &problem.settings) {
+        Ok(a) => {
+            let kind = match a.status {
+                Status::Optimal => Kind::Optimal,
+                Status::Infeasible => Kind::Infeasible,
+                Status::SolverFailure => Kind::SolverFailure,
+            };
+            let s = Solved {
+                file,
+                line,
+                solution: SolutionOut::new(&problem, &a),
+            };
+            (serde_json::to_string(&s).unwrap_or_default(), kind)
+        }
+        Err(e) => invalid(e.to_string()),
+    }
+}
+
+fn process(item: &Item) -> (String, Kind) {
+    match item {
+        Item::File(path) => {
+            let file = shown(path);
+            let p = Problem::from_file(path).map_err(|e| e.error.to_string());
+            solve(&file, None, p)
+        }
+        Item::Line { file, line, text } => {
+            let p = Problem::from_json(text).map_err(|e| e.to_string());
+            solve(file, Some(*line), p)
+        }
+        Item::Broken { file, line, error } => solve(file, *line, Err(error.clone())),
+    }
+}
+
+/// The `*.json` files of a directory, sorted by name.
+fn json_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| e.to_string())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// The items of every input, lazily for `.jsonl` files.
+fn items(inputs: &[PathBuf]) -> impl Iterator<Item = Item> + '_ {
+    inputs
+        .iter()
+        .flat_map(|input| -> Box<dyn Iterator<Item = Item>> {
+            let file = shown(input);
+            if input.is_dir() {
+                match json_files(input) {
+                    Ok(files) => Box::new(files.into_iter().map(Item::File)),
+                    Err(error) => Box::new(std::iter::once(Item::Broken {
+                        file,
+                        line: None,
+                        error,
+                    })),
+                }
+            } else if input.extension().is_some_and(|x| x == "jsonl") {
+                match File::open(input) {
+                    Ok(f) => Box::new(
+                        BufReader::new(f)
+                            .lines()
+                            .enumerate()
+                            .filter(|(_, l)| l.as_ref().map_or(true, |l| !l.trim().is_empty()))
+                            .map(move |(i, l)| match l {
+                                Ok(text) if text.len() as u64 <= MAX_FILE_BYTES => Item::Line {
+                                    file: file.clone(),
+                                    line: i + 1,
+                                    text,
+                                },
+                                Ok(_) => Item::Broken {
+                                    file: file.clone(),
+                                    line: Some(i + 1),
+                                    error: "line too long".to_string(),
+                                },
+                                Err(e) => Item::Broken {
+                                    file: file.clone(),
+                                    line: Some(i + 1),
+                                    error: e.to_string(),
+                                },
+                            }),
+                    ),
+                    Err(e) => Box::new(std::iter::once(Item::Broken {
+                        file,
+                        line: None,
+                        error: e.to_string(),
+                    })),
+                }
+            } else {
+                Box::new(std::iter::once(Item::File(input.clone())))
+            }
+        })
+}
+
+pub fn run(args: Args) -> Result<Exit, Failure> {
+    let jobs = args
+        .jobs
+        .map(|j| j as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Failure::Internal(format!("starting {jobs} threads: {e}")))?;
+    let mut sink: Box<dyn Write> = match &args.out {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            File::create(path)
+                .map_err(|e| Failure::Input(format!("{}: cannot write: {e}", shown(path))))?,
+        )),
+        None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
+    };
+    // A bar on a terminal only; its length when it is known up front.
+    let bar = if std::io::stderr().is_terminal() {
+        let streamed = args
+            .inputs
+            .iter()
+            .any(|p| p.extension().is_some_and(|x| x == "jsonl"));
+        let bar = if streamed {
+            ProgressBar::new_spinner()
+        } else {
+            let n: usize = args
+                .inputs
+                .iter()
+                .map(|p| {
+                    if p.is_dir() {
+                        json_files(p).map_or(1, |f| f.len())
+                    } else {
+                        1
+                    }
+                })
+                .sum();
+            ProgressBar::new(n as u64)
+        };
+        if let Ok(style) = ProgressStyle::with_template(
+            "{spinner} {pos}/{len} problems {per_sec} {wide_bar} {eta}",
+        ) {
+            bar.set_style(style);
+        }
+        Some(bar)
+    } else {
+        None
+    };
+    let start = Instant::now();
+    let mut counts = [0usize; 4];
+    let mut chunk: Vec<Item> = Vec::with_capacity(CHUNK);
+    let mut items = items(&args.inputs).peekable();
+    while items.peek().is_some() {
+        chunk.clear();
+        chunk.extend(items.by_ref().take(CHUNK));
+        let results: Vec<(String, Kind)> = pool.install(|| chunk.par_iter().map(process).collect());
+        for (line, kind) in results {
+            writeln!(sink, "{line}")?;
+            counts[kind as usize] += 1;
+        }
+        if let Some(bar) = &bar {
+            bar.inc(chunk.len() as u64);
+        }
+    }
+    sink.flush()?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let total: usize = counts.iter().sum();
+    let secs = start.elapsed().as_secs_f64();
+    eprintln!(
+        "screwgrasp batch: {total} problems in {secs:.2} s ({:.0}/s, {jobs} threads): {} optimal, {} infeasible, {} solver_failure, {} invalid",
+        total as f64 / secs.max(1e-9),
+        counts[Kind::Optimal as usize],
+        counts[Kind::Infeasible as usize],
+        counts[Kind::SolverFailure as usize],
+        counts[Kind::Invalid as usize],
+    );
+    Ok(if counts[Kind::Invalid as usize] > 0 {
+        Exit::InvalidInput
+    } else if counts[Kind::SolverFailure as usize] > 0 {
+        Exit::SolverFailure
+    } else {
+        Exit::Done
+    })
+}

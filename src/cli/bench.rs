@@ -1,0 +1,93 @@
+//! `screwgrasp bench`: in-process timing of problem files.
+
+use std::path::Path;
+use std::time::Instant;
+
+use screwgrasp::Real;
+use screwgrasp::allocate::{Allocation, allocate};
+use screwgrasp::problem::Problem;
+use serde::Serialize;
+
+use super::{Exit, Failure, Out, read_problem, shown};
+
+/// Time problem files in process: each is solved once to warm up, then
+/// `--repeat` times; one JSON line per file with the median and the
+/// fastest solve. (`cargo bench` is the statistics-backed measurement.)
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Example:\n  screwgrasp bench problems/*.json --repeat 200")]
+pub struct Args {
+    /// The problem files.
+    #[arg(required = true)]
+    files: Vec<std::path::PathBuf>,
+    /// Timed solves per file, after one warm-up solve.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+}
+
+/// What timing a problem gave.
+#[derive(Clone, Debug)]
+pub struct Timing {
+    pub median_s: Real,
+    pub min_s: Real,
+    /// The last timed solve.
+    pub allocation: Allocation,
+}
+
+/// Solves `problem` once to warm up, then `repeat` times, timing each
+/// whole allocation; the method `report` uses too, so the two agree.
+pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
+    let solve = || {
+        allocate(&problem.grasp, &problem.external, &problem.settings)
+            .map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))
+    };
+    let mut allocation = solve()?;
+    let mut times = Vec::with_capacity(repeat as usize);
+    for _ in 0..repeat.max(1) {
+        let start = Instant::now();
+        allocation = std::hint::black_box(solve()?);
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(Real::total_cmp);
+    let n = times.len();
+    let median_s = if n % 2 == 1 {
+        times[n / 2]
+    } else {
+        0.5 * (times[n / 2 - 1] + times[n / 2])
+    };
+    Ok(Timing {
+        median_s,
+        min_s: times[0],
+        allocation,
+    })
+}
+
+#[derive(Serialize)]
+struct BenchLine {
+    file: String,
+    repeat: u32,
+    median_s: Real,
+    min_s: Real,
+    iterations: u32,
+    path: &'static str,
+    status: &'static str,
+}
+
+pub fn run(args: Args) -> Result<Exit, Failure> {
+    let mut out = Out::new();
+    for file in &args.files {
+        let problem = read_problem(file)?;
+        let t = time_problem(&problem, file, args.repeat)?;
+        let line = BenchLine {
+            file: shown(file),
+            repeat: args.repeat,
+            median_s: t.median_s,
+            min_s: t.min_s,
+            iterations: t.allocation.iterations,
+            path: t.allocation.path.name(),
+            status: t.allocation.status.name(),
+        };
+        out.line(serde_json::to_string(&line).map_err(|e| Failure::Internal(e.to_string()))?)?;
+        out.flush()?;
+    }
+    Ok(Exit::Done)
+}

@@ -1,0 +1,123 @@
+//! `screwgrasp generate`: seeded random problems, for batch runs and benchmarks.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::ValueEnum;
+use screwgrasp::allocate::Settings;
+use screwgrasp::problem::Problem;
+use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
+
+use super::{Exit, Failure, ObjectiveArg, shown};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ShapeArg {
+    Sphere,
+    Ellipsoid,
+    Box,
+    Cylinder,
+    /// A different shape for each problem, in turn.
+    Mixed,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ModelsArg {
+    Point,
+    Soft,
+    Frictionless,
+    Mixed,
+}
+
+/// Generate seeded random problems: contacts on an object's surface with
+/// inward normals, a random load. The same seed gives the same problems on
+/// every machine. OUT ending in `.jsonl` gets one problem per line; any
+/// other OUT is a directory that gets one file per problem.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Examples:\n  screwgrasp generate --count 10000 --contacts 4 grasps.jsonl\n  screwgrasp generate --count 100 --contacts 8 --models mixed --shape mixed random/"
+)]
+pub struct Args {
+    /// Where to write: a .jsonl file, or a directory.
+    out: PathBuf,
+    /// How many problems.
+    #[arg(long, default_value_t = 100)]
+    count: u64,
+    /// Contacts per problem.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    contacts: u64,
+    /// The object.
+    #[arg(long, value_enum, default_value = "sphere")]
+    shape: ShapeArg,
+    /// The contact models.
+    #[arg(long, value_enum, default_value = "point")]
+    models: ModelsArg,
+    /// Draw normal-force bounds too.
+    #[arg(long)]
+    bounds: bool,
+    /// The objective written into each problem.
+    #[arg(long, value_enum, default_value = "min_normal_sum")]
+    objective: ObjectiveArg,
+    /// The first seed; problem k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+pub fn run(args: Args) -> Result<Exit, Failure> {
+    let models = match args.models {
+        ModelsArg::Point => ModelMix::Point,
+        ModelsArg::Soft => ModelMix::Soft,
+        ModelsArg::Frictionless => ModelMix::Frictionless,
+        ModelsArg::Mixed => ModelMix::Mixed,
+    };
+    let out_err =
+        |e: std::io::Error| Failure::Input(format!("{}: cannot write: {e}", shown(&args.out)));
+    let jsonl = args.out.extension().is_some_and(|x| x == "jsonl");
+    let mut sink = if jsonl {
+        Some(std::io::BufWriter::new(
+            File::create(&args.out).map_err(out_err)?,
+        ))
+    } else {
+        std::fs::create_dir_all(&args.out).map_err(out_err)?;
+        None
+    };
+    for k in 0..args.count {
+        let shape = match args.shape {
+            ShapeArg::Sphere => ShapeKind::Sphere,
+            ShapeArg::Ellipsoid => ShapeKind::Ellipsoid,
+            ShapeArg::Box => ShapeKind::Box,
+            ShapeArg::Cylinder => ShapeKind::Cylinder,
+            ShapeArg::Mixed => ShapeKind::ALL[(k % 4) as usize],
+        };
+        let spec = RandomSpec {
+            contacts: args.contacts as usize,
+            shape,
+            models,
+            bounds: args.bounds,
+            ..RandomSpec::default()
+        };
+        let seed = args.seed.wrapping_add(k);
+        let p = random_problem(&spec, seed);
+        let problem = Problem {
+            name: Some(format!("random {} contacts, seed {seed}", args.contacts)),
+            grasp: p.grasp,
+            external: p.external,
+            settings: Settings::default().with_objective(args.objective.into()),
+            object: Some(p.shape),
+        };
+        let json = problem.to_json();
+        match &mut sink {
+            Some(w) => writeln!(w, "{json}").map_err(out_err)?,
+            None => {
+                let path = args.out.join(format!("problem_{k:06}.json"));
+                let text = serde_json::to_string_pretty(&json)
+                    .map_err(|e| Failure::Internal(e.to_string()))?;
+                std::fs::write(&path, text + "\n").map_err(out_err)?;
+            }
+        }
+    }
+    if let Some(mut w) = sink {
+        w.flush().map_err(out_err)?;
+    }
+    Ok(Exit::Done)
+}

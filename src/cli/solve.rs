@@ -1,0 +1,67 @@
+//! `screwgrasp solve`: one problem, a table or the solution JSON.
+
+use std::path::PathBuf;
+
+use screwgrasp::allocate::{Allocation, Status, allocate};
+use screwgrasp::problem::{Problem, SolutionOut};
+
+use super::{Exit, Failure, ObjectiveArg, Out, PathArg, read_problem, shown, table};
+
+/// Solve one problem file: the smallest contact forces that hold the object.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Examples:\n  screwgrasp solve problems/tripod_sphere.json\n  screwgrasp solve problems/planar_tripod.json --json | jq .contacts\n  screwgrasp solve problems/box_four_fingers.json --objective min_max_normal\n\nExit code 0 for optimal or infeasible, 1 for solver failure, 2 for invalid input."
+)]
+pub struct Args {
+    /// The problem file (JSON, format 1).
+    file: PathBuf,
+    /// Print the solution object as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Override the file's objective.
+    #[arg(long, value_enum)]
+    objective: Option<ObjectiveArg>,
+    /// Which formulation to use.
+    #[arg(long, value_enum, default_value = "auto")]
+    path: PathArg,
+}
+
+/// Allocates a problem with the given overrides; a refused `--path screw`
+/// is an input error naming the flag.
+pub fn solve_problem(
+    problem: &Problem,
+    file: &std::path::Path,
+    objective: Option<ObjectiveArg>,
+    path: PathArg,
+) -> Result<Allocation, Failure> {
+    let mut settings = problem.settings.with_path(path.into());
+    if let Some(o) = objective {
+        settings = settings.with_objective(o.into());
+    }
+    allocate(&problem.grasp, &problem.external, &settings).map_err(|e| {
+        if e.field == "path" {
+            Failure::Input(format!("{}: --path screw: {}", shown(file), e.problem))
+        } else {
+            Failure::Input(format!("{}: {e}", shown(file)))
+        }
+    })
+}
+
+pub fn run(args: Args) -> Result<Exit, Failure> {
+    let problem = read_problem(&args.file)?;
+    let a = solve_problem(&problem, &args.file, args.objective, args.path)?;
+    let solution = SolutionOut::new(&problem, &a);
+    let mut out = Out::new();
+    if args.json {
+        out.json(&solution)?;
+    } else {
+        for line in table::solution(&shown(&args.file), &problem, &a, &solution) {
+            out.line(line)?;
+        }
+    }
+    out.flush()?;
+    Ok(match a.status {
+        Status::SolverFailure => Exit::SolverFailure,
+        _ => Exit::Done,
+    })
+}

@@ -1,0 +1,180 @@
+//! Readable text for people: the solution table and number formatting.
+
+use screwgrasp::allocate::{Allocation, Status};
+use screwgrasp::problem::{Problem, SolutionOut};
+use screwgrasp::{Real, Vector3};
+
+/// `x` with five significant digits, fixed notation where that reads well.
+pub fn num(x: Real) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    let mag = x.abs().log10().floor();
+    if (-3.0..6.0).contains(&mag) {
+        let decimals = (4.0 - mag).max(0.0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
+/// A vector as `(x, y, z)`.
+pub fn vec3(v: &Vector3) -> String {
+    format!("({}, {}, {})", num(v.x), num(v.y), num(v.z))
+}
+
+/// A 10-cell bar and a percentage for a fraction in [0, 1].
+pub fn bar(u: Real) -> String {
+    let u = u.clamp(0.0, 1.0);
+    let full = (u * 10.0).round() as usize;
+    format!(
+        "{}{} {:>5.1}%",
+        "█".repeat(full),
+        "░".repeat(10 - full),
+        u * 100.0
+    )
+}
+
+/// A duration in seconds, in the unit that reads best.
+pub fn seconds(s: Real) -> String {
+    if s < 1e-3 {
+        format!("{:.1} µs", s * 1e6)
+    } else if s < 1.0 {
+        format!("{:.2} ms", s * 1e3)
+    } else {
+        format!("{s:.2} s")
+    }
+}
+
+/// The `solve` table.
+pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let Some(name) = &problem.name {
+        lines.push(name.clone());
+    }
+    lines.push(format!("  file       {file}"));
+    let path = match a.path.fallback() {
+        Some(f) => format!("{} path ({})", a.path.name(), f),
+        None => format!("{} path", a.path.name()),
+    };
+    lines.push(format!("  status     {} ({path})", a.status));
+    let unit = if a.objective == screwgrasp::allocate::Objective::MinForceNorm {
+        "N²"
+    } else {
+        "N"
+    };
+    match a.objective_value {
+        Some(v) => lines.push(format!("  objective  {} = {} {unit}", a.objective, num(v))),
+        None => lines.push(format!("  objective  {}", a.objective)),
+    }
+    match a.status {
+        Status::Optimal => {
+            lines.push(String::new());
+            lines.push(format!(
+                "  {:>7}  {:>12}  {:>14}  {:>13}  friction used",
+                "contact", "normal [N]", "tangential [N]", "torsion [N·m]"
+            ));
+            for (i, c) in a.contacts.iter().enumerate() {
+                lines.push(format!(
+                    "  {:>7}  {:>12}  {:>14}  {:>13}  {}",
+                    i,
+                    num(c.normal_force),
+                    num(c.tangential_force.norm()),
+                    num(c.torsion),
+                    bar(c.friction_usage)
+                ));
+            }
+            let total: Real = a.contacts.iter().map(|c| c.normal_force).sum();
+            lines.push(format!("  {:>7}  {:>12}", "total", num(total)));
+        }
+        Status::Infeasible => {
+            if let Some(t) = a.escape {
+                lines.push(String::new());
+                lines.push(
+                    "  no admissible contact forces hold the object; it escapes along the twist"
+                        .to_string(),
+                );
+                lines.push(format!(
+                    "    angular velocity    {} rad/s",
+                    vec3(&t.resultant)
+                ));
+                lines.push(format!("    velocity at origin  {} m/s", vec3(&t.moment)));
+            }
+        }
+        Status::SolverFailure => {
+            if let Some(t) = a.trouble {
+                lines.push(format!("  trouble    {t}"));
+            }
+        }
+    }
+    if let Some(an) = &s.analytic {
+        lines.push(String::new());
+        if an.status == "ok" {
+            let sum = an.normal_sum.unwrap_or(Real::NAN);
+            let saving = a
+                .normal_sum()
+                .map(|opt| format!(", the optimum saves {:.1}%", 100.0 * (sum - opt) / sum))
+                .unwrap_or_default();
+            lines.push(format!(
+                "  analytic allocation (paper's closed forms): normal sum {} N{saving}",
+                num(sum)
+            ));
+            if let (Some(usage), Some(normal)) = (an.friction_usage, an.normal_forces) {
+                let slips: Vec<String> = usage
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, u)| match u {
+                        Some(u) if *u > 1.0 => {
+                            Some(format!("contact {i} ({:.0}% of its friction)", u * 100.0))
+                        }
+                        None => Some(format!("contact {i} (it would have to pull)")),
+                        _ => None,
+                    })
+                    .collect();
+                let limits: Vec<String> = problem
+                    .grasp
+                    .contacts()
+                    .iter()
+                    .zip(normal)
+                    .enumerate()
+                    .filter(|(_, (c, n))| {
+                        *n < c.min_normal_force || c.max_normal_force.is_some_and(|hi| *n > hi)
+                    })
+                    .map(|(i, (_, n))| format!("contact {i} ({} N)", num(n)))
+                    .collect();
+                if slips.is_empty() && limits.is_empty() {
+                    lines
+                        .push("    it holds without slipping, within the force limits".to_string());
+                }
+                if !slips.is_empty() {
+                    lines.push(format!("    it would slip at {}", slips.join(", ")));
+                }
+                if !limits.is_empty() {
+                    lines.push(format!(
+                        "    it breaks the normal-force limits at {}",
+                        limits.join(", ")
+                    ));
+                }
+            }
+        } else {
+            lines.push(format!(
+                "  analytic allocation: not available ({})",
+                an.status
+            ));
+        }
+    }
+    lines.push(String::new());
+    let residual = a
+        .residual
+        .map(|r| format!("residual {r:.1e}   "))
+        .unwrap_or_default();
+    lines.push(format!(
+        "  {residual}iterations {}   solve time {}",
+        a.iterations,
+        seconds(s.solver.solve_time_s)
+    ));
+    lines
+}

@@ -1,0 +1,783 @@
+//! The real binary, run in temporary directories: every command, whole
+//! outputs against golden files where they are deterministic (timings
+//! masked), exit codes, a table of broken inputs, and a closed pipe.
+//!
+//! `SCREWGRASP_BLESS=1 cargo test --release --test cli` rewrites the golden
+//! files in `tests/golden/` after a deliberate change of output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use assert_cmd::cargo::CommandCargoExt;
+
+fn bin() -> Command {
+    let mut c = Command::cargo_bin("screwgrasp").unwrap();
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+}
+
+fn run(args: &[&str]) -> Run {
+    let out = bin().args(args).output().unwrap();
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8(out.stdout).unwrap(),
+        stderr: String::from_utf8(out.stderr).unwrap(),
+    }
+}
+
+/// Replaces what varies from run to run (timings) with a placeholder.
+fn mask(s: &str) -> String {
+    s.lines()
+        .map(|l| {
+            if let Some(i) = l.find("solve time ") {
+                format!("{}solve time <masked>", &l[..i])
+            } else if let Some(i) = l.find("\"solve_time_s\": ") {
+                let end = l[i..].find(',').map_or(l.len(), |e| i + e);
+                format!("{}\"solve_time_s\": <masked>{}", &l[..i], &l[end..])
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+#[track_caller]
+fn golden(name: &str, actual: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(name);
+    if std::env::var_os("SCREWGRASP_BLESS").is_some() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, actual).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| panic!("no golden file {}", path.display()));
+    if expected != actual {
+        let diff: Vec<String> = expected
+            .lines()
+            .zip(actual.lines())
+            .enumerate()
+            .filter(|(_, (e, a))| e != a)
+            .take(10)
+            .map(|(i, (e, a))| format!("line {}:\n  expected: {e}\n  actual:   {a}", i + 1))
+            .collect();
+        panic!(
+            "{name} differs from its golden file ({} vs {} lines):\n{}",
+            expected.lines().count(),
+            actual.lines().count(),
+            diff.join("\n")
+        );
+    }
+}
+
+#[test]
+fn solve_prints_a_table_and_json() {
+    let r = run(&["solve", "problems/tripod_sphere.json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.is_empty());
+    golden("solve_tripod_sphere.txt", &mask(&r.stdout));
+    let r = run(&["solve", "problems/tripod_sphere.json", "--json"]);
+    assert_eq!(r.code, 0);
+    golden("solve_tripod_sphere.json", &mask(&r.stdout));
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    for key in [
+        "name",
+        "status",
+        "objective",
+        "objective_value",
+        "contacts",
+        "residual",
+        "solver",
+        "analytic",
+    ] {
+        assert!(v.get(key).is_some(), "solution lacks {key}");
+    }
+    assert_eq!(v["solver"]["path"], "screw");
+    assert_eq!(v["analytic"]["status"], "ok");
+    assert_eq!(v["contacts"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn solve_flags_override_objective_and_path() {
+    let r = run(&[
+        "solve",
+        "problems/tripod_sphere.json",
+        "--json",
+        "--path",
+        "general",
+        "--objective",
+        "min_force_norm",
+    ]);
+    assert_eq!(r.code, 0);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["solver"]["path"], "general");
+    assert_eq!(v["objective"], "min_force_norm");
+    // --path screw where it cannot apply is an input error naming the flag.
+    let r = run(&["solve", "problems/planar_tripod.json", "--path", "screw"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stdout.is_empty());
+    assert!(
+        r.stderr.contains("--path screw") && r.stderr.contains("coplanar"),
+        "{}",
+        r.stderr
+    );
+    // An unknown objective is a usage error.
+    let r = run(&[
+        "solve",
+        "problems/tripod_sphere.json",
+        "--objective",
+        "min_cost",
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(r.stdout.is_empty());
+}
+
+#[test]
+fn infeasible_and_fallback_outputs() {
+    let r = run(&["solve", "problems/heavy_infeasible.json"]);
+    assert_eq!(r.code, 0, "infeasible is a conclusion");
+    golden("solve_heavy_infeasible.txt", &mask(&r.stdout));
+    let r = run(&["solve", "problems/heavy_infeasible.json", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["status"], "infeasible");
+    assert!(v["objective_value"].is_null() && v["residual"].is_null());
+    assert_eq!(v["contacts"], serde_json::json!([]));
+    assert!(v["escape_twist"]["angular"].is_array());
+    assert_eq!(
+        v["analytic"]["status"], "ok",
+        "the analytic section does not depend on feasibility"
+    );
+    let r = run(&["solve", "problems/planar_tripod.json", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["solver"]["fallback"], "coplanar_normals");
+    assert_eq!(v["analytic"]["status"], "coplanar_normals");
+    assert!(v["analytic"]["dual_multipliers"].is_null());
+    // Not three contacts: no analytic object at all.
+    let r = run(&["solve", "problems/box_four_fingers.json", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert!(v.get("analytic").is_none());
+}
+
+#[test]
+fn analyze_and_locate() {
+    for (file, golden_name) in [
+        ("problems/tripod_sphere.json", "analyze_tripod_sphere.txt"),
+        (
+            "problems/form_closure_frictionless.json",
+            "analyze_form_closure.txt",
+        ),
+    ] {
+        let r = run(&["analyze", file]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        golden(golden_name, &r.stdout);
+    }
+    let r = run(&["analyze", "problems/tripod_sphere.json", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["grasp_matrix"]["rank"], 6);
+    assert_eq!(v["force_closure"]["is_force_closure"], true);
+    assert_eq!(v["closed_form"]["status"], "ok");
+    assert!(v["closed_form"]["biorthogonality"].as_f64().unwrap() < 1e-12);
+    let r = run(&["locate", "problems/locate_third_finger.json", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    golden("locate_third_finger.json", &r.stdout);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let cands = v["candidates"].as_array().unwrap();
+    assert_eq!(cands.len(), 2);
+    for c in cands {
+        for key in [
+            "position",
+            "normal",
+            "push_direction",
+            "friction_needed",
+            "force_closure",
+        ] {
+            assert!(c.get(key).is_some(), "candidate lacks {key}");
+        }
+    }
+    let r = run(&["locate", "problems/locate_third_finger.json"]);
+    golden("locate_third_finger.txt", &r.stdout);
+    // No object: exit 2, naming the field.
+    let r = run(&["locate", "problems/tripod_sphere.json"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stdout.is_empty() && r.stderr.contains("object:"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn validate_reports_each_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"contacts": [], "external_wrench": {"force": [0, 0, 1]}}"#,
+    )
+    .unwrap();
+    let r = run(&[
+        "validate",
+        "problems/tripod_sphere.json",
+        bad.to_str().unwrap(),
+        "problems/quadruped_ground.json",
+    ]);
+    assert_eq!(r.code, 2, "one file is invalid");
+    let expected = format!(
+        "problems/tripod_sphere.json: ok\n{}: contacts: at least one contact is needed\nproblems/quadruped_ground.json: ok\n",
+        bad.display()
+    );
+    assert_eq!(r.stdout, expected);
+    let mut all: Vec<String> = std::fs::read_dir("problems")
+        .unwrap()
+        .map(|e| e.unwrap().path().display().to_string())
+        .filter(|p| p.ends_with(".json"))
+        .collect();
+    all.sort();
+    let mut args = vec!["validate"];
+    args.extend(all.iter().map(String::as_str));
+    let r = run(&args);
+    assert_eq!(r.code, 0, "{}", r.stdout);
+    golden("validate_problems.txt", &r.stdout);
+}
+
+#[test]
+fn bench_prints_one_json_line_per_file() {
+    let r = run(&[
+        "bench",
+        "problems/tripod_sphere.json",
+        "problems/box_four_fingers.json",
+        "--repeat",
+        "5",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    assert_eq!(lines.len(), 2);
+    for (line, path) in lines.iter().zip(["screw", "general"]) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["repeat"], 5);
+        assert_eq!(v["path"], path);
+        let (median, min) = (
+            v["median_s"].as_f64().unwrap(),
+            v["min_s"].as_f64().unwrap(),
+        );
+        assert!(min > 0.0 && min <= median);
+        assert!(v["iterations"].as_u64().unwrap() > 0);
+        assert!(v["file"].as_str().unwrap().ends_with(".json"));
+    }
+}
+
+#[test]
+fn generate_then_batch_directories_and_jsonl() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let grasps = d.join("grasps");
+    let lines = d.join("grasps.jsonl");
+    for out in [&grasps, &lines] {
+        let r = run(&[
+            "generate",
+            "--count",
+            "40",
+            "--contacts",
+            "4",
+            "--models",
+            "mixed",
+            "--shape",
+            "mixed",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    // A broken file in the directory: its line says so; the batch goes on.
+    std::fs::write(grasps.join("zz_broken.json"), "{ not json").unwrap();
+    let out = d.join("solutions.jsonl");
+    let r = run(&[
+        "batch",
+        grasps.to_str().unwrap(),
+        lines.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert_eq!(r.code, 2, "one input is invalid: {}", r.stderr);
+    assert!(r.stdout.is_empty());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let sols: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(sols.len(), 81);
+    let invalid: Vec<&serde_json::Value> = sols
+        .iter()
+        .filter(|s| s["status"] == "invalid_input")
+        .collect();
+    assert_eq!(invalid.len(), 1);
+    assert!(
+        invalid[0]["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("zz_broken.json")
+    );
+    assert!(
+        sols.iter().filter(|s| s["line"].is_u64()).count() == 40,
+        "jsonl lines carry their line number"
+    );
+    // The directory and the jsonl hold the same 40 problems: the same answers.
+    let by_status = |from: &[serde_json::Value]| {
+        from.iter()
+            .map(|s| s["status"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(by_status(&sols[..40]), by_status(&sols[41..]));
+    // The summary on stderr counts them.
+    let summary = r.stderr.lines().last().unwrap();
+    assert!(
+        summary.starts_with("screwgrasp batch: 81 problems"),
+        "{summary}"
+    );
+    assert!(summary.contains("1 invalid"));
+    // With the broken file gone, exit 0 (solver failures would make it 1).
+    std::fs::remove_file(grasps.join("zz_broken.json")).unwrap();
+    let r = run(&["batch", grasps.to_str().unwrap()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(r.stdout.lines().count(), 40);
+}
+
+#[test]
+fn every_command_has_help_with_an_example() {
+    for cmd in [
+        "solve", "analyze", "locate", "batch", "bench", "validate", "generate",
+    ] {
+        let r = run(&[cmd, "--help"]);
+        assert_eq!(r.code, 0);
+        assert!(r.stdout.contains("Example"), "{cmd} --help has no example");
+    }
+    let r = run(&["--help"]);
+    assert!(r.stdout.contains("Exit codes"));
+    let r = run(&[]);
+    assert_eq!(r.code, 2, "no command is a usage error");
+    assert!(r.stdout.is_empty());
+}
+
+#[test]
+fn a_closed_pipe_is_not_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let lines = dir.path().join("many.jsonl");
+    let r = run(&[
+        "generate",
+        "--count",
+        "2000",
+        "--contacts",
+        "3",
+        lines.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0);
+    for args in [
+        vec!["batch", lines.to_str().unwrap()],
+        vec!["solve", "problems/tripod_sphere.json", "--json"],
+    ] {
+        let mut child = bin()
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader goes away at once
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !stderr.contains("panicked") && !stderr.contains("Broken pipe"),
+            "{stderr}"
+        );
+    }
+}
+
+/// A problem file with `body` as its text, for the table below.
+fn file(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    p
+}
+
+const GOOD_CONTACT: &str = r#"{"position": [0.05, 0, 0], "normal": [-1, 0, 0], "friction": 0.5}"#;
+
+fn with_contact(contact: &str) -> String {
+    format!(
+        r#"{{"contacts": [{GOOD_CONTACT}, {contact}], "external_wrench": {{"force": [0, 0, -1]}}}}"#
+    )
+}
+
+fn with_top(extra: &str) -> String {
+    format!(
+        r#"{{"contacts": [{GOOD_CONTACT}], "external_wrench": {{"force": [0, 0, -1]}}, {extra}}}"#
+    )
+}
+
+#[test]
+fn broken_inputs_exit_2_with_one_line_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let deep = format!("{}{}", "[".repeat(10_000), "]".repeat(10_000));
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "syntax",
+            r#"{"contacts": [ }"#.into(),
+            "(line 1, column 16)",
+        ),
+        ("empty", String::new(), ":1:0"),
+        ("not_json", "hello, grasp".into(), ":1:1"),
+        (
+            "trailing",
+            format!("{} x", with_top(r#""name": "t""#)),
+            "trailing characters",
+        ),
+        ("deep_nesting", deep, "recursion limit"),
+        (
+            "missing_contacts",
+            r#"{"external_wrench": {"force": [0, 0, 1]}}"#.into(),
+            "contacts: is required",
+        ),
+        (
+            "missing_wrench",
+            format!(r#"{{"contacts": [{GOOD_CONTACT}]}}"#),
+            "external_wrench: is required",
+        ),
+        (
+            "missing_force",
+            format!(
+                r#"{{"contacts": [{GOOD_CONTACT}], "external_wrench": {{"torque": [0, 0, 1]}}}}"#
+            ),
+            "external_wrench.force: is required",
+        ),
+        (
+            "missing_position",
+            with_contact(r#"{"normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position: is required",
+        ),
+        (
+            "missing_normal",
+            with_contact(r#"{"position": [0, 0, 0], "friction": 0.5}"#),
+            "contacts[1].normal: is required",
+        ),
+        (
+            "missing_friction",
+            with_contact(r#"{"position": [0, 0, 0], "normal": [1, 0, 0]}"#),
+            "contacts[1].friction: is required",
+        ),
+        (
+            "missing_gamma",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "model": "soft", "friction": 0.5}"#,
+            ),
+            "contacts[1].torsional_friction: is required",
+        ),
+        (
+            "unknown_top",
+            with_top(r#""objectiv": "min_normal_sum""#),
+            "objectiv: is not a field",
+        ),
+        (
+            "unknown_contact",
+            with_contact(r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "frictoin": 0.5}"#),
+            "contacts[1].frictoin: is not a field",
+        ),
+        (
+            "unknown_model",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "model": "hard", "friction": 0.5}"#,
+            ),
+            "contacts[1].model:",
+        ),
+        (
+            "unknown_objective",
+            with_top(r#""objective": "min_cost""#),
+            "objective:",
+        ),
+        (
+            "newer_format",
+            with_top(r#""format": 2"#),
+            "format: format 2 is newer",
+        ),
+        (
+            "bad_format",
+            with_top(r#""format": "1""#),
+            "format: must be 1",
+        ),
+        (
+            "zero_normal",
+            with_contact(r#"{"position": [0, 0, 0], "normal": [0, 0, 0], "friction": 0.5}"#),
+            "contacts[1].normal: must be non-zero",
+        ),
+        (
+            "negative_mu",
+            with_contact(r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "friction": -0.5}"#),
+            "contacts[1].friction: must be",
+        ),
+        (
+            "negative_gamma",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "model": "soft", "friction": 0.5, "torsional_friction": -1}"#,
+            ),
+            "contacts[1].torsional_friction: must be",
+        ),
+        (
+            "min_above_max",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "friction": 0.5, "min_normal_force": 3, "max_normal_force": 2}"#,
+            ),
+            "contacts[1].max_normal_force: must be >=",
+        ),
+        (
+            "negative_min",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "friction": 0.5, "min_normal_force": -1}"#,
+            ),
+            "contacts[1].min_normal_force: must be",
+        ),
+        (
+            "margin_one",
+            with_top(r#""friction_margin": 1.0"#),
+            "friction_margin: must be in [0, 1)",
+        ),
+        (
+            "margin_negative",
+            with_top(r#""friction_margin": -0.1"#),
+            "friction_margin: must be in [0, 1)",
+        ),
+        (
+            "no_contacts",
+            r#"{"contacts": [], "external_wrench": {"force": [0, 0, 1]}}"#.into(),
+            "contacts: at least one contact",
+        ),
+        (
+            "wrong_type",
+            with_contact(r#"{"position": "here", "normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position: invalid type",
+        ),
+        (
+            "null_number",
+            with_contact(r#"{"position": [0, null, 0], "normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position[1]: invalid type: null",
+        ),
+        (
+            "short_vector",
+            with_contact(r#"{"position": [0, 0, 0], "normal": [1, 0], "friction": 0.5}"#),
+            "contacts[1].normal: invalid length 2",
+        ),
+        (
+            "long_vector",
+            with_contact(r#"{"position": [0, 0, 0, 1], "normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position:",
+        ),
+        (
+            "overflow",
+            with_contact(r#"{"position": [0, 0, 1e999], "normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position[2]: number out of range",
+        ),
+        (
+            "nan_literal",
+            with_contact(r#"{"position": [0, 0, NaN], "normal": [1, 0, 0], "friction": 0.5}"#),
+            "contacts[1].position[2]:",
+        ),
+        (
+            "friction_on_frictionless",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "model": "frictionless", "friction": 0.5}"#,
+            ),
+            "contacts[1].friction: does not apply",
+        ),
+        (
+            "gamma_on_point",
+            with_contact(
+                r#"{"position": [0, 0, 0], "normal": [1, 0, 0], "friction": 0.5, "torsional_friction": 0.01}"#,
+            ),
+            "contacts[1].torsional_friction: does not apply",
+        ),
+        (
+            "negative_radius",
+            with_top(r#""object": {"shape": "sphere", "center": [0, 0, 0], "radius": -1}"#),
+            "object.radius: must be a positive",
+        ),
+        (
+            "unknown_shape",
+            with_top(r#""object": {"shape": "torus", "center": [0, 0, 0]}"#),
+            "object.shape: `torus` is not known",
+        ),
+        (
+            "reflection",
+            with_top(
+                r#""object": {"shape": "box", "center": [0, 0, 0], "half_extents": [1, 1, 1], "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}"#,
+            ),
+            "object.rotation: is a reflection",
+        ),
+        (
+            "not_a_rotation",
+            with_top(
+                r#""object": {"shape": "ellipsoid", "center": [0, 0, 0], "radii": [1, 1, 1], "rotation": [1, 2, 3, 4, 5, 6, 7, 8, 9]}"#,
+            ),
+            "object.rotation: is not a rotation",
+        ),
+        (
+            "zero_axis",
+            with_top(
+                r#""object": {"shape": "cylinder", "center": [0, 0, 0], "axis": [0, 0, 0], "radius": 1, "half_height": 1}"#,
+            ),
+            "object.axis: must be a non-zero",
+        ),
+        (
+            "unknown_object_field",
+            with_top(
+                r#""object": {"shape": "sphere", "center": [0, 0, 0], "radius": 1, "colour": "red"}"#,
+            ),
+            "object.colour",
+        ),
+    ];
+    assert!(cases.len() >= 25);
+    for (name, body, expected) in &cases {
+        let p = file(d, &format!("{name}.json"), body);
+        let r = run(&["solve", p.to_str().unwrap()]);
+        assert_eq!(r.code, 2, "{name}: exit code (stderr: {})", r.stderr);
+        assert!(
+            r.stdout.is_empty(),
+            "{name}: stdout must stay empty, got {}",
+            r.stdout
+        );
+        assert_eq!(
+            r.stderr.lines().count(),
+            1,
+            "{name}: one line, got {:?}",
+            r.stderr
+        );
+        assert!(
+            r.stderr.contains(&format!("{name}.json")),
+            "{name}: names the file: {}",
+            r.stderr
+        );
+        assert!(
+            r.stderr.contains(expected),
+            "{name}: expected {expected:?} in {:?}",
+            r.stderr
+        );
+    }
+    // A directory and a missing file.
+    for (arg, expected) in [
+        (d.to_str().unwrap().to_string(), "is a directory"),
+        (d.join("absent.json").display().to_string(), "no such file"),
+    ] {
+        let r = run(&["solve", &arg]);
+        assert_eq!(r.code, 2);
+        assert!(
+            r.stdout.is_empty() && r.stderr.lines().count() == 1 && r.stderr.contains(expected),
+            "{}",
+            r.stderr
+        );
+    }
+}
+
+/// Peak resident memory (KiB) of running the binary with `args`, measured
+/// by Python's `resource` module (None where python3 is missing).
+fn peak_rss_kib(args: &[&str]) -> Option<u64> {
+    let exe = assert_cmd::cargo::cargo_bin("screwgrasp");
+    let script = "import resource, subprocess, sys\n\
+                  r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n\
+                  print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)";
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(exe)
+        .args(args)
+        .output()
+        .ok()?;
+    let text = String::from_utf8(out.stdout).ok()?;
+    let mut it = text.split_whitespace();
+    let code: i32 = it.next()?.parse().ok()?;
+    assert!(code == 0 || code == 1, "batch exited {code}");
+    it.next()?.parse().ok()
+}
+
+#[test]
+fn batch_streams_ten_thousand_problems_in_flat_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let many = dir.path().join("many");
+    let few = dir.path().join("few");
+    for (out, count) in [(&many, "10000"), (&few, "1000")] {
+        let r = run(&[
+            "generate",
+            "--count",
+            count,
+            "--contacts",
+            "4",
+            "--models",
+            "mixed",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let out = dir.path().join("solutions.jsonl");
+    let r = run(&[
+        "batch",
+        many.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 10_000);
+    let mut counts = std::collections::BTreeMap::new();
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        *counts
+            .entry(v["status"].as_str().unwrap().to_string())
+            .or_insert(0usize) += 1;
+    }
+    let summary = r.stderr.lines().last().unwrap();
+    for (status, n) in &counts {
+        assert!(
+            summary.contains(&format!("{n} {status}")),
+            "{summary} vs {counts:?}"
+        );
+    }
+    assert!(
+        summary.starts_with("screwgrasp batch: 10000 problems"),
+        "{summary}"
+    );
+    assert_eq!(counts.get("invalid_input"), None);
+    // Streaming: ten times the problems, not ten times the memory.
+    let sink = dir.path().join("sink.jsonl");
+    let (Some(small), Some(large)) = (
+        peak_rss_kib(&[
+            "batch",
+            few.to_str().unwrap(),
+            "--out",
+            sink.to_str().unwrap(),
+        ]),
+        peak_rss_kib(&[
+            "batch",
+            many.to_str().unwrap(),
+            "--out",
+            sink.to_str().unwrap(),
+        ]),
+    ) else {
+        eprintln!("python3 is not available: peak memory not measured");
+        return;
+    };
+    assert!(
+        large < small + 16 * 1024,
+        "peak RSS {large} KiB for 10 000 problems against {small} KiB for 1 000"
+    );
+}

@@ -1,0 +1,207 @@
+//! Every bundled problem in `problems/` gives the outcome its name promises,
+//! checked through the library and independently of the solver where a
+//! number is claimed.
+
+mod common;
+
+use common::*;
+use screwgrasp::allocate::{
+    Objective, Path, Status, allocate, force_closure, min_friction_for_closure,
+};
+use screwgrasp::closed_form::locate_third_contact;
+use screwgrasp::problem::Problem;
+use screwgrasp::{Contact, Grasp, Real};
+
+fn load(name: &str) -> Problem {
+    Problem::from_file(std::path::Path::new(&format!("problems/{name}.json")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn solve(p: &Problem) -> screwgrasp::allocate::Allocation {
+    let a = allocate(&p.grasp, &p.external, &p.settings).unwrap();
+    if a.status == Status::Optimal {
+        assert_verified(
+            &p.grasp,
+            &p.external,
+            p.settings.friction_margin,
+            &a,
+            1e-9,
+            "bundled problem",
+        );
+    }
+    a
+}
+
+#[test]
+fn every_bundled_problem_is_valid_and_named() {
+    let mut count = 0;
+    for entry in std::fs::read_dir("problems").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|x| x == "json") {
+            let p = Problem::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(
+                p.name.as_ref().is_some_and(|n| n.len() > 30),
+                "{}: a newcomer needs a name that explains it",
+                path.display()
+            );
+            count += 1;
+        }
+    }
+    assert!(count >= 12, "{count} problems");
+}
+
+#[test]
+fn the_generic_tripod_takes_the_screw_path_and_saves_on_the_analytic_allocation() {
+    let p = load("tripod_sphere");
+    let a = solve(&p);
+    assert_eq!((a.status, a.path), (Status::Optimal, Path::Screw));
+    // Friction is the binding constraint at every finger.
+    assert!(a.contacts.iter().all(|c| c.friction_usage > 0.999));
+    let cmp = screwgrasp::allocate::compare_with_analytic(&p.grasp, &p.external, 0.0, &a)
+        .unwrap()
+        .unwrap();
+    assert!(cmp.saving.unwrap() > 0.3, "{:?}", cmp.saving);
+}
+
+#[test]
+fn the_planar_tripod_falls_back_to_the_general_path() {
+    let a = solve(&load("planar_tripod"));
+    assert_eq!(a.status, Status::Optimal);
+    assert_eq!(
+        a.path.fallback().map(|f| f.code()),
+        Some("coplanar_normals")
+    );
+}
+
+#[test]
+fn the_soft_jaws_hold_the_torque_by_torsion() {
+    let p = load("parallel_jaw_soft");
+    let a = solve(&p);
+    assert_eq!(a.status, Status::Optimal);
+    let torsion: Real = a.contacts.iter().map(|c| c.torsion.abs()).sum();
+    assert!(
+        torsion > 1e-3,
+        "torsion carries the torque about the jaw axis: {torsion}"
+    );
+}
+
+#[test]
+fn the_box_the_bottle_and_the_feet_are_held() {
+    for name in [
+        "box_four_fingers",
+        "hand_cylinder_five",
+        "form_closure_frictionless",
+    ] {
+        let a = solve(&load(name));
+        assert_eq!(
+            (a.status, a.path),
+            (Status::Optimal, Path::General),
+            "{name}"
+        );
+    }
+    let p = load("quadruped_ground");
+    assert_eq!(p.settings.objective, Objective::MinMaxNormal);
+    let a = solve(&p);
+    assert_eq!(a.status, Status::Optimal);
+    assert!(
+        a.contacts.iter().all(|c| c.normal_force > 1.0),
+        "every foot carries load"
+    );
+    // The largest foot force is at least a quarter of the weight.
+    assert!(a.objective_value.unwrap() >= 196.2 / 4.0);
+}
+
+#[test]
+fn the_heavy_ball_is_proven_infeasible() {
+    let p = load("heavy_infeasible");
+    let a = solve(&p);
+    assert_eq!(a.status, Status::Infeasible);
+    assert!(certificate_holds(
+        &p.grasp,
+        &p.external,
+        0.0,
+        &a.escape.unwrap()
+    ));
+}
+
+#[test]
+fn seven_frictionless_contacts_are_form_closure() {
+    let p = load("form_closure_frictionless");
+    assert!(
+        p.grasp
+            .contacts()
+            .iter()
+            .all(|c| c.model == screwgrasp::ContactModel::Frictionless)
+    );
+    assert_eq!(p.grasp.len(), 7);
+    let fc = force_closure(&p.grasp);
+    assert!(fc.is_force_closure && fc.rank == 6, "{fc:?}");
+    assert_eq!(min_friction_for_closure(&p.grasp), Some(0.0));
+}
+
+#[test]
+fn millimetres_and_metres_give_the_same_grasp_to_the_same_relative_accuracy() {
+    let base = solve(&load("tripod_sphere"));
+    for (name, force) in [("tripod_millimetres", 1e-3), ("tripod_metres", 1e4)] {
+        let a = solve(&load(name));
+        assert_eq!((a.status, a.path), (Status::Optimal, Path::Screw), "{name}");
+        for (x, y) in base.contacts.iter().zip(&a.contacts) {
+            assert!(
+                (x.normal_force * force - y.normal_force).abs() <= 1e-9 * y.normal_force,
+                "{name}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_locate_example_finds_two_force_closure_places() {
+    let p = load("locate_third_finger");
+    let cs = p.grasp.contacts();
+    let shape = p.object.as_ref().unwrap();
+    let t = locate_third_contact(&cs[0].normal_line(), &cs[1].normal_line(), shape).unwrap();
+    assert_eq!(t.candidates.len(), 2);
+    for c in &t.candidates {
+        let third = Contact::point(c.position, c.normal.into_inner(), 0.6).unwrap();
+        assert!(force_closure(&Grasp::new(vec![cs[0], cs[1], third]).unwrap()).is_force_closure);
+    }
+}
+
+#[test]
+fn the_objectives_differ_as_they_should() {
+    let values: Vec<(Objective, screwgrasp::allocate::Allocation)> =
+        ["min_normal_sum", "min_max_normal", "min_force_norm"]
+            .iter()
+            .map(|o| {
+                let p = load(&format!("objective_{o}"));
+                (p.settings.objective, solve(&p))
+            })
+            .collect();
+    let sum = |a: &screwgrasp::allocate::Allocation| a.normal_sum().unwrap();
+    let max = |a: &screwgrasp::allocate::Allocation| {
+        a.contacts
+            .iter()
+            .map(|c| c.normal_force)
+            .fold(0.0, Real::max)
+    };
+    let sq = |a: &screwgrasp::allocate::Allocation| {
+        a.contacts
+            .iter()
+            .map(|c| c.force.norm_squared())
+            .sum::<Real>()
+    };
+    let [(_, s), (_, m), (_, q)] = &values[..] else {
+        panic!()
+    };
+    // Each is the best at its own objective.
+    for other in [m, q] {
+        assert!(sum(s) <= sum(other) * (1.0 + 1e-7));
+    }
+    for other in [s, q] {
+        assert!(max(m) <= max(other) * (1.0 + 1e-7));
+    }
+    for other in [s, m] {
+        assert!(sq(q) <= sq(other) * (1.0 + 1e-7));
+    }
+    assert_eq!(values[2].0, Objective::MinForceNorm);
+}
