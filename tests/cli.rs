@@ -206,7 +206,7 @@ fn analyze_and_locate() {
     let r = run(&["locate", "problems/locate_third_finger.json"]);
     golden("locate_third_finger.txt", &r.stdout);
     // No object: exit 2, naming the field.
-    let r = run(&["locate", "problems/tripod_sphere.json"]);
+    let r = run(&["locate", "problems/quadruped_ground.json"]);
     assert_eq!(r.code, 2);
     assert!(
         r.stdout.is_empty() && r.stderr.contains("object:"),

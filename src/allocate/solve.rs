@@ -199,8 +199,8 @@ pub(crate) struct Run {
 /// - Otherwise (the screw path, the contact-force fallback): clarabel's
 ///   1e-8; the polish removes the residual, and the objective is then
 ///   accurate to about 1e-8.
-fn tolerances(program: &ConeProgram) -> (Real, Real) {
-    match (program.form, program.is_quadratic()) {
+fn tolerances(form: Form, quadratic: bool) -> (Real, Real) {
+    match (form, quadratic) {
         (_, true) => (1e-10, 1e-12),
         (Form::Wrench, false) => (1e-9, 1e-9),
         _ => (1e-8, 1e-8),
@@ -209,13 +209,22 @@ fn tolerances(program: &ConeProgram) -> (Real, Real) {
 
 /// Settings for the first, fast attempt (see the module documentation).
 pub(crate) fn fast_settings(program: &ConeProgram, max_iter: u32) -> DefaultSettings<Real> {
-    let (feas, gap) = tolerances(program);
+    fast_settings_for(program.form, program.is_quadratic(), max_iter)
+}
+
+/// [`fast_settings`] for a form and objective kind.
+pub(crate) fn fast_settings_for(
+    form: Form,
+    quadratic: bool,
+    max_iter: u32,
+) -> DefaultSettings<Real> {
+    let (feas, gap) = tolerances(form, quadratic);
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
         iterative_refinement_enable: false,
         static_regularization_enable: false,
-        equilibrate_enable: program.form != Form::Wrench,
+        equilibrate_enable: form != Form::Wrench,
         tol_feas: feas,
         tol_gap_abs: gap,
         tol_gap_rel: gap,
@@ -228,7 +237,7 @@ pub(crate) fn fast_settings(program: &ConeProgram, max_iter: u32) -> DefaultSett
 /// regularisation and equilibration on) with the same tolerances and twice
 /// the iterations.
 pub(crate) fn robust_settings(program: &ConeProgram, max_iter: u32) -> DefaultSettings<Real> {
-    let (feas, gap) = tolerances(program);
+    let (feas, gap) = tolerances(program.form, program.is_quadratic());
     DefaultSettings {
         verbose: false,
         presolve_enable: false,

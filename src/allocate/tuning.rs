@@ -30,6 +30,31 @@ pub struct RawSolve {
     pub objective: Option<Real>,
 }
 
+/// The settings of each formulation's first attempt, named, for reports:
+/// wrench space (linear objectives), contact-force space with the quadratic
+/// objective, and the screw path (linear, then quadratic objectives).
+pub fn first_attempt_settings(max_iter: u32) -> Vec<(&'static str, DefaultSettings<Real>)> {
+    use super::solve::{Form, fast_settings_for};
+    vec![
+        (
+            "general path, wrench space (linear objectives)",
+            fast_settings_for(Form::Wrench, false, max_iter),
+        ),
+        (
+            "general path, contact forces (min_force_norm)",
+            fast_settings_for(Form::Contact, true, max_iter),
+        ),
+        (
+            "screw path (linear objectives)",
+            fast_settings_for(Form::Screw, false, max_iter),
+        ),
+        (
+            "screw path (min_force_norm)",
+            fast_settings_for(Form::Screw, true, max_iter),
+        ),
+    ]
+}
+
 /// The settings the allocator's first attempt uses on the general path for
 /// this problem, for comparison.
 pub fn chosen_settings(

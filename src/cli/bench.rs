@@ -33,30 +33,35 @@ pub struct Timing {
     pub allocation: Allocation,
 }
 
-/// Solves `problem` once to warm up, then `repeat` times, timing each
-/// whole allocation; the method `report` uses too, so the two agree.
-pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
-    let solve = || {
-        allocate(&problem.grasp, &problem.external, &problem.settings)
-            .map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))
-    };
-    let mut allocation = solve()?;
-    let mut times = Vec::with_capacity(repeat as usize);
+/// Runs `f` once to warm up, then `repeat` times, timing each run: the
+/// (median, fastest) in seconds, and the last run's value. The one timing
+/// method of the command line: `bench` and `report` both use it.
+pub fn time_runs<T>(repeat: u32, mut f: impl FnMut() -> T) -> (Real, Real, T) {
+    let mut last = f();
+    let mut times = Vec::with_capacity(repeat.max(1) as usize);
     for _ in 0..repeat.max(1) {
         let start = Instant::now();
-        allocation = std::hint::black_box(solve()?);
+        last = std::hint::black_box(f());
         times.push(start.elapsed().as_secs_f64());
     }
     times.sort_by(Real::total_cmp);
     let n = times.len();
-    let median_s = if n % 2 == 1 {
+    let median = if n % 2 == 1 {
         times[n / 2]
     } else {
         0.5 * (times[n / 2 - 1] + times[n / 2])
     };
+    (median, times[0], last)
+}
+
+/// Times the allocation of `problem` with [`time_runs`].
+pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
+    let solve = || allocate(&problem.grasp, &problem.external, &problem.settings);
+    let (median_s, min_s, last) = time_runs(repeat, solve);
+    let allocation = last.map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))?;
     Ok(Timing {
         median_s,
-        min_s: times[0],
+        min_s,
         allocation,
     })
 }

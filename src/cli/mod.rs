@@ -6,6 +6,7 @@ mod batch;
 mod bench;
 mod generate;
 mod locate;
+mod report;
 mod solve;
 mod table;
 mod validate;
@@ -203,6 +204,7 @@ enum Command {
     Bench(bench::Args),
     Validate(validate::Args),
     Generate(generate::Args),
+    Report(report::Args),
 }
 
 /// Runs the command.
@@ -215,6 +217,7 @@ pub fn run(cli: Cli) -> Result<Exit, Failure> {
         Command::Bench(a) => bench::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Generate(a) => generate::run(a),
+        Command::Report(a) => report::run(a),
     }
 }
 
