@@ -33,7 +33,7 @@ fn problems(n: usize) -> Vec<(Grasp, Screw)> {
     let mut seed = 1000 * n as u64;
     while out.len() < 16 {
         seed += 1;
-        let p = random_problem(&spec, seed);
+        let p = random_problem(&spec, seed).unwrap();
         let ok = |path| {
             allocate(&p.grasp, &p.external, &Settings::default().with_path(path))
                 .is_ok_and(|a| a.status == Status::Optimal)

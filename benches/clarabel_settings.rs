@@ -29,7 +29,7 @@ fn problems() -> Vec<(Grasp, Screw, Settings)> {
                     bounds: seed % 2 == 0,
                     ..RandomSpec::default()
                 };
-                let p = random_problem(&spec, seed);
+                let p = random_problem(&spec, seed).unwrap();
                 // Units: one in three in mm and mN, one in three in km and MN.
                 let (lf, ff): (Real, Real) =
                     [(1.0, 1.0), (1e3, 1e3), (1e-3, 1e6)][seed as usize % 3];

@@ -87,7 +87,7 @@ impl Grasp {
 
     /// The same grasp with every point and soft contact's Coulomb
     /// coefficient set to `friction` (frictionless contacts stay so, γ is kept).
-    pub fn with_uniform_friction(&self, friction: Real) -> Grasp {
+    pub(crate) fn with_uniform_friction(&self, friction: Real) -> Grasp {
         let contacts = self
             .contacts
             .iter()
@@ -106,6 +106,17 @@ impl Grasp {
             })
             .collect();
         Grasp { contacts }
+    }
+
+    /// The contacts' spread: the largest distance of a contact from their
+    /// centroid (m), 0 when they all coincide.
+    pub fn spread(&self) -> Real {
+        let n = self.contacts.len() as Real;
+        let center = self.contacts.iter().map(|c| c.position).sum::<Vector3>() / n;
+        self.contacts
+            .iter()
+            .map(|c| (c.position - center).norm())
+            .fold(0.0, Real::max)
     }
 
     /// The centroid of the contact points (m) and the length scale: the

@@ -3,6 +3,10 @@
 //! conclusion, optimal or infeasible; 1: solver failure or internal error;
 //! 2: invalid input or usage). A broken pipe is not an error.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
+// `!(x > t)` on purpose: also true for NaN (see the library's root).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use std::io::Write;
 
 mod cli;
 
@@ -16,7 +20,7 @@ fn main() -> ExitCode {
         Ok(code) => code.into(),
         Err(cli::Failure::BrokenPipe) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("screwgrasp: {e}");
+            let _ = writeln!(std::io::stderr(), "screwgrasp: {e}");
             e.exit_code().into()
         }
     }

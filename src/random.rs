@@ -11,6 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::contact::{Contact, ContactModel};
+use crate::error::InputError;
 use crate::grasp::Grasp;
 use crate::math::{Real, Rotation3, UnitVector3, Vector3};
 use crate::screw::{Screw, Wrench};
@@ -137,15 +138,58 @@ fn draw_shape(rng: &mut ChaCha8Rng, kind: ShapeKind, size: Real) -> Option<Shape
     }
 }
 
-/// Draws the problem `seed` of `spec`. Panics never; a degenerate draw
-/// (which the shapes above cannot produce) is redrawn.
-pub fn random_problem(spec: &RandomSpec, seed: u64) -> RandomProblem {
+impl RandomSpec {
+    /// Checks the spec: 1 to [`crate::MAX_CONTACTS`] contacts, a positive
+    /// finite size, a finite non-negative load, `0 ≤ friction.0 ≤ friction.1`
+    /// finite.
+    pub fn validate(&self) -> Result<(), InputError> {
+        if self.contacts == 0 || self.contacts > crate::grasp::MAX_CONTACTS {
+            return Err(InputError::new(
+                "contacts",
+                format!(
+                    "must be 1 to {}, got {}",
+                    crate::grasp::MAX_CONTACTS,
+                    self.contacts
+                ),
+            ));
+        }
+        if !(self.size.is_finite() && 0.5 * self.size > 0.0 && self.size < 1e100) {
+            return Err(InputError::new(
+                "size",
+                format!("must be a positive finite length, got {}", self.size),
+            ));
+        }
+        if !(self.load.is_finite() && self.load >= 0.0 && self.load < 1e100) {
+            return Err(InputError::new(
+                "load",
+                format!("must be a finite force >= 0, got {}", self.load),
+            ));
+        }
+        let (lo, hi) = self.friction;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi < 1e100) {
+            return Err(InputError::new(
+                "friction",
+                format!("must be a range 0 <= lo <= hi, got ({lo}, {hi})"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Draws the problem `seed` of `spec` (validated first). A degenerate draw
+/// is drawn again, up to 1000 times.
+pub fn random_problem(spec: &RandomSpec, seed: u64) -> Result<RandomProblem, InputError> {
+    spec.validate()?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    loop {
+    for _ in 0..1000 {
         if let Some(p) = try_draw(spec, &mut rng) {
-            return p;
+            return Ok(p);
         }
     }
+    Err(InputError::new(
+        "",
+        "no valid problem drawn in 1000 attempts",
+    ))
 }
 
 fn try_draw(spec: &RandomSpec, rng: &mut ChaCha8Rng) -> Option<RandomProblem> {

@@ -39,7 +39,7 @@ fn random_grasps_pass_the_independent_check() {
                             bounds,
                             ..RandomSpec::default()
                         };
-                        let p = random_problem(&spec, seed);
+                        let p = random_problem(&spec, seed).unwrap();
                         let margin = if seed % 3 == 0 { 0.2 } else { 0.0 };
                         let settings = Settings::default()
                             .with_objective(objective)
@@ -96,7 +96,7 @@ fn three_contact_paths_agree() {
             bounds: seed % 5 == 0,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed);
+        let p = random_problem(&spec, seed).unwrap();
         let settings = Settings::default().with_objective(objective);
         let Ok(screw) = allocate(
             &p.grasp,
@@ -304,7 +304,7 @@ fn scaling_the_load_scales_the_forces() {
             models: ModelMix::Soft,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed + 300);
+        let p = random_problem(&spec, seed + 300).unwrap();
         let k: Real = 10f64.powf(r.random_range(-3.0..3.0));
         let s = Settings::default().with_objective(Objective::MinForceNorm); // unique optimum
         let a = allocate(&p.grasp, &p.external, &s).unwrap();
@@ -345,7 +345,7 @@ fn a_rigid_motion_of_the_problem_moves_the_forces() {
             shape: ShapeKind::Box,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed + 600);
+        let p = random_problem(&spec, seed + 600).unwrap();
         let g: Isometry3 = isometry(&mut r, 2.0);
         let moved = Grasp::new(
             p.grasp
@@ -407,7 +407,7 @@ fn more_friction_never_needs_more_force_and_a_margin_never_less() {
             },
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed + 900);
+        let p = random_problem(&spec, seed + 900).unwrap();
         let solve = |grasp: &Grasp, margin: Real| {
             let a = allocate(
                 grasp,
@@ -479,7 +479,7 @@ fn millimetres_and_kilonewtons_solve_to_the_same_relative_accuracy() {
             bounds: seed % 2 == 0,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed + 1200);
+        let p = random_problem(&spec, seed + 1200).unwrap();
         // (length factor, force factor): mm and mN; m and kN; km and MN.
         for (lf, ff) in [(1e3, 1e3), (1.0, 1e-3), (1e-3, 1e6), (1e3, 1e-3)] {
             let scaled = Grasp::new(
@@ -548,7 +548,7 @@ fn a_zero_load_needs_no_force() {
             models: ModelMix::Mixed,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, seed + 1500);
+        let p = random_problem(&spec, seed + 1500).unwrap();
         for objective in Objective::ALL {
             let a = allocate(
                 &p.grasp,

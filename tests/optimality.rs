@@ -203,7 +203,7 @@ fn the_optimum_equals_the_value_of_an_independently_built_dual() {
             bounds: seed % 4 == 0,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, 5000 + seed);
+        let p = random_problem(&spec, 5000 + seed).unwrap();
         let a = allocate(
             &p.grasp,
             &p.external,
@@ -238,7 +238,7 @@ fn brute_force_cannot_beat_the_three_contact_optimum() {
             shape: ShapeKind::ALL[seed as usize % 4],
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, 7000 + seed);
+        let p = random_problem(&spec, 7000 + seed).unwrap();
         let a = allocate(&p.grasp, &p.external, &Settings::default()).unwrap();
         if a.status != Status::Optimal {
             continue;
@@ -334,7 +334,7 @@ fn the_analytic_allocation_never_beats_the_optimum_and_section5_agrees_with_it()
             },
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, 9000 + seed);
+        let p = random_problem(&spec, 9000 + seed).unwrap();
         for path in [PathChoice::Auto, PathChoice::General] {
             let a = allocate(&p.grasp, &p.external, &Settings::default().with_path(path)).unwrap();
             let Some(Ok(cmp)) = compare_with_analytic(&p.grasp, &p.external, 0.0, &a) else {
@@ -370,34 +370,17 @@ fn the_analytic_allocation_never_beats_the_optimum_and_section5_agrees_with_it()
             checked += 1;
         }
     }
-    assert!(
-        compare_with_analytic(
-            &random_problem(
-                &RandomSpec {
-                    contacts: 4,
-                    ..RandomSpec::default()
-                },
-                1
-            )
-            .grasp,
-            &Screw::ZERO,
-            0.0,
-            &allocate(
-                &random_problem(
-                    &RandomSpec {
-                        contacts: 4,
-                        ..RandomSpec::default()
-                    },
-                    1
-                )
-                .grasp,
-                &Screw::ZERO,
-                &Settings::default()
-            )
-            .unwrap()
-        )
-        .is_none()
-    );
+    // Not three contacts: no comparison at all.
+    let four = random_problem(
+        &RandomSpec {
+            contacts: 4,
+            ..RandomSpec::default()
+        },
+        1,
+    )
+    .unwrap();
+    let a = allocate(&four.grasp, &Screw::ZERO, &Settings::default()).unwrap();
+    assert!(compare_with_analytic(&four.grasp, &Screw::ZERO, 0.0, &a).is_none());
     assert!(checked > 500, "{checked}");
 }
 
@@ -413,7 +396,7 @@ fn the_reusable_allocator_gives_what_fresh_solves_give() {
             bounds: seed % 2 == 0,
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, 11_000 + seed);
+        let p = random_problem(&spec, 11_000 + seed).unwrap();
         let settings = Settings::default().with_objective(objective);
         let mut reuse = ReusableAllocator::new(p.grasp.clone(), settings).unwrap();
         for step in 0..15 {
@@ -493,7 +476,7 @@ fn screening_answers_large_grasps_from_their_support() {
             friction: (0.4, 0.8),
             ..RandomSpec::default()
         };
-        let p = random_problem(&spec, 12_000 + seed);
+        let p = random_problem(&spec, 12_000 + seed).unwrap();
         for objective in [Objective::MinNormalSum, Objective::MinMaxNormal] {
             let settings = Settings::default().with_objective(objective);
             let mut reuse = ReusableAllocator::new(p.grasp.clone(), settings).unwrap();

@@ -95,7 +95,9 @@ pub fn allocate(
     settings.validate()?;
     verify::validate_wrench(external)?;
     let start = std::time::Instant::now();
-    if let Some(mut a) = zero_load(grasp, external, settings) {
+    if let Some(mut a) = zero_load(grasp, external, settings)
+        .or_else(|| coincident_infeasible(grasp, external, settings))
+    {
         a.solve_time = start.elapsed();
         return Ok(a);
     }
@@ -116,7 +118,7 @@ pub fn allocate(
                 if a.status == Status::SolverFailure {
                     let mut g = model::solve_general(grasp, external, settings);
                     g.path = Path::GeneralFallback(Fallback::ScrewPathFailed);
-                    g.iterations += a.iterations;
+                    g.iterations = g.iterations.saturating_add(a.iterations);
                     g
                 } else {
                     a
@@ -164,5 +166,66 @@ pub(crate) fn zero_load(
         attempts: 0,
         solve_time: std::time::Duration::ZERO,
         path: Path::ZeroLoad,
+    })
+}
+
+/// All contacts at one point: the torque about it can then come only from
+/// the soft fingers' torsions. When the load's torque there has a part that
+/// no torsion axis can make, no forces hold the object, and that part is the
+/// escape rotation (exact, so no solver is needed, and verified like any
+/// certificate). `None` otherwise: the solver decides.
+pub(crate) fn coincident_infeasible(
+    grasp: &Grasp,
+    external: &Wrench,
+    settings: &Settings,
+) -> Option<Allocation> {
+    use crate::math::Vector3;
+    let (center, _) = grasp.center_and_length();
+    let reach = grasp
+        .contacts()
+        .iter()
+        .map(|c| c.position.norm())
+        .fold(0.0, crate::math::Real::max);
+    if !(grasp.spread() <= 1e-12 * reach.max(1e-300)) {
+        return None;
+    }
+    let keep = 1.0 - settings.friction_margin;
+    let mut axes: Vec<Vector3> = Vec::new();
+    for c in grasp.contacts() {
+        if keep * c.model.torsional_friction() > 0.0 {
+            let mut v = c.normal.into_inner();
+            for a in &axes {
+                v -= a * a.dot(&v);
+            }
+            if v.norm() > 1e-9 {
+                axes.push(v.normalize());
+            }
+        }
+    }
+    let torque = external.moment_at(&center);
+    let mut perp = torque;
+    for a in &axes {
+        perp -= a * a.dot(&perp);
+    }
+    let size = perp.norm();
+    if !(size > 1e-9 * torque.norm() && size.is_finite()) {
+        return None;
+    }
+    let omega = perp / size;
+    let twist = crate::screw::Screw::new(omega, -omega.cross(&center));
+    verify::check_certificate(grasp, external, settings.friction_margin, &twist).then(|| {
+        Allocation {
+            status: Status::Infeasible,
+            objective: settings.objective,
+            contacts: Vec::new(),
+            objective_value: None,
+            residual: None,
+            escape: Some(twist),
+            trouble: None,
+            iterations: 0,
+            attempts: 0,
+            solve_time: std::time::Duration::ZERO,
+            path: Path::General,
+        }
     })
 }

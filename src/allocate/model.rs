@@ -48,9 +48,34 @@ pub(crate) struct Scaling {
     pub force: Real,
 }
 
+/// The length scale (m) of a problem: the contacts' spread about their
+/// centroid; where they all coincide, the larger of the torsional
+/// coefficients and the load's own lever (|τ| / |f| about the centroid),
+/// and 1 m only when there is neither.
+pub(crate) fn length_scale(grasp: &Grasp, external: &Wrench) -> Real {
+    let (center, fallback) = grasp.center_and_length();
+    let spread = grasp.spread();
+    if spread > 0.0 && spread.is_finite() {
+        return spread;
+    }
+    let gamma = grasp
+        .contacts()
+        .iter()
+        .map(|c| c.model.torsional_friction())
+        .fold(0.0, Real::max);
+    let lever = external.moment_at(&center).norm() / external.resultant.norm();
+    let l = gamma.max(if lever.is_finite() { lever } else { 0.0 });
+    if l > 0.0 && l.is_finite() {
+        l
+    } else {
+        fallback
+    }
+}
+
 impl Scaling {
     pub(crate) fn of(grasp: &Grasp, external: &Wrench) -> Scaling {
-        let (center, length) = grasp.center_and_length();
+        let (center, _) = grasp.center_and_length();
+        let length = length_scale(grasp, external);
         Scaling {
             center,
             length,
@@ -567,8 +592,8 @@ pub(crate) fn solve_general(grasp: &Grasp, external: &Wrench, settings: &Setting
         (Verdict::Trouble(_), General::Wrench(_)) => {
             let primal = General::Primal(Layout::new(grasp, settings));
             let mut second = run_general(&primal, grasp, external, settings, &scaling);
-            second.iterations += run.iterations;
-            second.attempts += run.attempts;
+            second.iterations = second.iterations.saturating_add(run.iterations);
+            second.attempts = second.attempts.saturating_add(run.attempts);
             second
         }
         _ => run,

@@ -134,7 +134,9 @@ impl ReusableAllocator {
     pub fn solve(&mut self, external: &Wrench) -> Result<Allocation, InputError> {
         verify::validate_wrench(external)?;
         let start = Instant::now();
-        if let Some(mut a) = super::zero_load(&self.grasp, external, &self.settings) {
+        if let Some(mut a) = super::zero_load(&self.grasp, external, &self.settings)
+            .or_else(|| super::coincident_infeasible(&self.grasp, external, &self.settings))
+        {
             a.solve_time = start.elapsed();
             return Ok(a);
         }
@@ -177,7 +179,7 @@ impl ReusableAllocator {
                 });
                 match screened {
                     Some(run) => {
-                        self.screened += 1;
+                        self.screened = self.screened.saturating_add(1);
                         Ok(run)
                     }
                     None => {
@@ -213,8 +215,8 @@ impl ReusableAllocator {
             // allocation would try (robust settings, the other formulation).
             Err(spent) => {
                 let mut a = super::allocate(grasp, external, settings)?;
-                a.iterations += spent;
-                a.attempts += 1;
+                a.iterations = a.iterations.saturating_add(spent);
+                a.attempts = a.attempts.saturating_add(1);
                 a
             }
         };
@@ -315,7 +317,7 @@ fn try_screen(
         let p = screen
             .layout
             .program(&screen.grasp, external, settings, &sub_scaling);
-        *builds += 1;
+        *builds = builds.saturating_add(1);
         screen.solver = new_solver(&p, settings);
     }
     let solver = screen.solver.as_mut()?;
@@ -427,7 +429,7 @@ fn attempt(
     let updated = slot.as_mut().is_some_and(update);
     if !updated {
         *slot = new_solver(&build(), settings);
-        *builds += 1;
+        *builds = builds.saturating_add(1);
     }
     let Some(solver) = slot.as_mut() else {
         return Err(0);

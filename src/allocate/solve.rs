@@ -394,8 +394,8 @@ fn certify(
         fast_settings(&linear, max_iter)
     };
     let (second, iterations) = run_once(&linear, settings);
-    run.iterations += iterations;
-    run.attempts += 1;
+    run.iterations = run.iterations.saturating_add(iterations);
+    run.attempts = run.attempts.saturating_add(1);
     if let Outcome::Infeasible { .. } = second {
         let verdict = judge(&second);
         if matches!(verdict, Verdict::Infeasible(_)) {
@@ -417,7 +417,7 @@ fn retry_with(
     let (outcome, iterations) = run_once(program, robust_settings(program, max_iter));
     let mut run = Run {
         verdict: judge(&outcome),
-        iterations: spent + iterations,
+        iterations: spent.saturating_add(iterations),
         attempts: 2,
     };
     if run.verdict.is_conclusive() && !outcome.is_almost() {
@@ -442,8 +442,8 @@ fn retry_with(
     // better comes: it is verified feasible, its objective a little high.
     let (last, iterations) = run_once(program, relaxed_settings(max_iter));
     let last_verdict = judge(&last);
-    run.iterations += iterations;
-    run.attempts += 1;
+    run.iterations = run.iterations.saturating_add(iterations);
+    run.attempts = run.attempts.saturating_add(1);
     if last_verdict.is_conclusive() && (!last.is_almost() || !run.verdict.is_conclusive()) {
         run.verdict = last_verdict;
     }

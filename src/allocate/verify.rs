@@ -80,7 +80,8 @@ pub fn check_forces(
     friction_margin: Real,
     forces: &[(Real, Vector3, Real)],
 ) -> ForceCheck {
-    let (center, length) = grasp.center_and_length();
+    let (center, _) = grasp.center_and_length();
+    let length = super::model::length_scale(grasp, external);
     let keep = 1.0 - friction_margin;
     let mut f_sum = external.resultant;
     let mut m_sum = external.moment_at(&center);
@@ -189,8 +190,9 @@ pub(crate) fn finish(
 /// push alone can be what no admissible force can balance.)
 ///
 /// A contact with `c_i < 0` and no upper bound could do unbounded negative
-/// power; `c_i` within `1e-9` of the twist's speed scale (the largest of
-/// the contact speeds and `|ω| L`) below zero is
+/// power; `c_i` within `1e-9` of the twist's size at the contacts (the
+/// largest of `|g_i| + γ'_i |ω|` and `|ω|` times the contacts' spread)
+/// below zero is
 /// taken as zero (holding the object would need forces beyond 1e9 times
 /// the load), and the sum must exceed zero by `1e-9` of the terms'
 /// magnitudes.

@@ -141,6 +141,63 @@ fn json_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
+/// The lines of a `.jsonl` file, numbered from 1, none held longer than
+/// [`MAX_FILE_BYTES`]: a longer line is skipped (read through, not kept)
+/// and reported, so no input exhausts memory.
+struct BoundedLines<R> {
+    reader: R,
+    line: usize,
+}
+
+impl<R: BufRead> BoundedLines<R> {
+    fn new(reader: R) -> Self {
+        BoundedLines { reader, line: 0 }
+    }
+}
+
+impl<R: BufRead> Iterator for BoundedLines<R> {
+    type Item = (usize, Result<String, String>);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let mut buf = Vec::new();
+        let n = match std::io::Read::take(&mut self.reader, MAX_FILE_BYTES + 1)
+            .read_until(b'\n', &mut buf)
+        {
+            Ok(0) => return None,
+            Ok(n) => n,
+            Err(e) => {
+                self.line += 1;
+                return Some((self.line, Err(e.to_string())));
+            }
+        };
+        self.line += 1;
+        if n as u64 > MAX_FILE_BYTES && buf.last() != Some(&b'\n') {
+            // Read the rest of the line without keeping it.
+            loop {
+                let (done, used) = match self.reader.fill_buf() {
+                    Ok([]) | Err(_) => (true, 0),
+                    Ok(chunk) => match chunk.iter().position(|b| *b == b'\n') {
+                        Some(i) => (true, i + 1),
+                        None => (false, chunk.len()),
+                    },
+                };
+                self.reader.consume(used);
+                if done {
+                    break;
+                }
+            }
+            return Some((
+                self.line,
+                Err(format!("line longer than {} MiB", MAX_FILE_BYTES >> 20)),
+            ));
+        }
+        Some((
+            self.line,
+            String::from_utf8(buf).map_err(|_| "is not UTF-8 text".to_string()),
+        ))
+    }
+}
+
 /// The items of every input, lazily for `.jsonl` files.
 fn items(inputs: &[PathBuf]) -> impl Iterator<Item = Item> + '_ {
     inputs
@@ -158,29 +215,21 @@ fn items(inputs: &[PathBuf]) -> impl Iterator<Item = Item> + '_ {
                 }
             } else if input.extension().is_some_and(|x| x == "jsonl") {
                 match File::open(input) {
-                    Ok(f) => Box::new(
-                        BufReader::new(f)
-                            .lines()
-                            .enumerate()
-                            .filter(|(_, l)| l.as_ref().map_or(true, |l| !l.trim().is_empty()))
-                            .map(move |(i, l)| match l {
-                                Ok(text) if text.len() as u64 <= MAX_FILE_BYTES => Item::Line {
-                                    file: file.clone(),
-                                    line: i + 1,
-                                    text,
-                                },
-                                Ok(_) => Item::Broken {
-                                    file: file.clone(),
-                                    line: Some(i + 1),
-                                    error: "line too long".to_string(),
-                                },
-                                Err(e) => Item::Broken {
-                                    file: file.clone(),
-                                    line: Some(i + 1),
-                                    error: e.to_string(),
-                                },
+                    Ok(f) => Box::new(BoundedLines::new(BufReader::new(f)).filter_map(
+                        move |(i, l)| match l {
+                            Ok(text) if text.trim().is_empty() => None,
+                            Ok(text) => Some(Item::Line {
+                                file: file.clone(),
+                                line: i,
+                                text,
                             }),
-                    ),
+                            Err(error) => Some(Item::Broken {
+                                file: file.clone(),
+                                line: Some(i),
+                                error,
+                            }),
+                        },
+                    )),
                     Err(e) => Box::new(std::iter::once(Item::Broken {
                         file,
                         line: None,
@@ -245,8 +294,16 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let mut chunk: Vec<Item> = Vec::with_capacity(CHUNK);
     let mut items = items(&args.inputs).peekable();
     while items.peek().is_some() {
+        // Up to CHUNK problems, and no more than MAX_FILE_BYTES of text held.
         chunk.clear();
-        chunk.extend(items.by_ref().take(CHUNK));
+        let mut held: usize = 0;
+        while chunk.len() < CHUNK && (held as u64) < MAX_FILE_BYTES {
+            let Some(item) = items.next() else { break };
+            if let Item::Line { text, .. } = &item {
+                held += text.len();
+            }
+            chunk.push(item);
+        }
         let results: Vec<(String, Kind)> = pool.install(|| chunk.par_iter().map(process).collect());
         for (line, kind) in results {
             writeln!(sink, "{line}")?;
@@ -262,7 +319,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     }
     let total: usize = counts.iter().sum();
     let secs = start.elapsed().as_secs_f64();
-    eprintln!(
+    let _ = writeln!(
+        std::io::stderr(),
         "screwgrasp batch: {total} problems in {secs:.2} s ({:.0}/s, {jobs} threads): {} optimal, {} infeasible, {} solver_failure, {} invalid",
         total as f64 / secs.max(1e-9),
         counts[Kind::Optimal as usize],

@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(required = true)]
     files: Vec<std::path::PathBuf>,
     /// Timed solves per file, after one warm-up solve.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     repeat: u32,
 }
 

@@ -97,7 +97,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             ..RandomSpec::default()
         };
         let seed = args.seed.wrapping_add(k);
-        let p = random_problem(&spec, seed);
+        let p =
+            random_problem(&spec, seed).map_err(|e| Failure::Input(format!("generate: {e}")))?;
         let problem = Problem {
             name: Some(format!("random {} contacts, seed {seed}", args.contacts)),
             grasp: p.grasp,

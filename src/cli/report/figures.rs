@@ -236,8 +236,12 @@ fn draw_view(
         y1 = y1.max(*y);
     }
     let extent = (x1 - x0).max(y1 - y0).max(1e-9);
-    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (cx, cy) = (0.5 * x0 + 0.5 * x1, 0.5 * y0 + 0.5 * y1);
     let half = 0.5 * extent * 1.6;
+    let range = [cx - half, cx + half, cy - half, cy + half];
+    if !range.iter().all(|v| v.is_finite()) || !(half > 0.0) {
+        return Err("the grasp's coordinates are too large to draw".to_string());
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(view.name, ("sans-serif", 16))
         .margin(8)

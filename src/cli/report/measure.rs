@@ -75,7 +75,9 @@ pub fn grasps(n: usize, count: usize, need_screw: bool) -> Vec<(Grasp, Screw)> {
     let mut seed = 1000 * n as u64;
     while out.len() < count && seed < 1000 * n as u64 + 100_000 {
         seed += 1;
-        let p = random_problem(&spec, seed);
+        let Ok(p) = random_problem(&spec, seed) else {
+            break;
+        };
         let ok = |path| {
             allocate(&p.grasp, &p.external, &Settings::default().with_path(path))
                 .is_ok_and(|a| a.status == Status::Optimal)

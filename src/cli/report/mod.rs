@@ -6,7 +6,7 @@ mod doc;
 mod figures;
 mod measure;
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long, default_value = "report")]
     out: PathBuf,
     /// Timed solves per measurement, after a warm-up.
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     repeat: u32,
 }
 
@@ -458,7 +458,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     };
     write("report.md", doc::markdown(title, &blocks))?;
     write("report.html", doc::html(title, &blocks))?;
-    eprintln!(
+    let _ = writeln!(
+        std::io::stderr(),
         "screwgrasp report: wrote {}",
         shown(&args.out.join("report.html"))
     );
