@@ -124,14 +124,7 @@ fn unit_normal(normal: Vector3) -> Result<UnitVector3, InputError> {
     if !is_finite3(&normal) {
         return Err(InputError::new("normal", "must be three finite numbers"));
     }
-    // Normalise after scaling by the largest component, so that neither
-    // 1e-200 nor 1e200 under/overflows the norm.
-    let big = normal.amax();
-    if !(big > 0.0) {
-        return Err(InputError::new("normal", "must be non-zero"));
-    }
-    UnitVector3::try_new(normal / big, 0.0)
-        .ok_or_else(|| InputError::new("normal", "must be non-zero"))
+    crate::math::unit(&normal).ok_or_else(|| InputError::new("normal", "must be non-zero"))
 }
 
 impl Contact {
@@ -199,20 +192,20 @@ impl Contact {
 
     /// Checks every field; errors name the field (`normal`, `friction`, ...).
     pub fn validate(&self) -> Result<(), InputError> {
-        if !is_finite3(&self.position) {
-            return Err(InputError::new("position", "must be three finite numbers"));
+        if !crate::math::in_range3(&self.position) {
+            return Err(InputError::new("position", crate::math::RANGE3));
         }
         let n = self.normal.into_inner();
         if !is_finite3(&n) || (n.norm() - 1.0).abs() > 1e-12 {
             return Err(InputError::new("normal", "must be a finite unit vector"));
         }
         let coef = |field: &str, v: Real| {
-            if v.is_finite() && v >= 0.0 {
+            if v >= 0.0 && crate::math::in_range(v) {
                 Ok(())
             } else {
                 Err(InputError::new(
                     field,
-                    format!("must be a finite number >= 0, got {v}"),
+                    format!("must be 0 or a number from 1e-100 to 1e100, got {v}"),
                 ))
             }
         };
@@ -352,5 +345,38 @@ mod tests {
             "max_normal_force"
         );
         assert!(Contact::point(p, Vector3::new(1e-300, 0.0, 0.0), 0.5).is_ok());
+    }
+
+    #[test]
+    fn magnitudes_outside_1e_100_to_1e100_are_refused() {
+        let p = Vector3::new(0.0, 0.0, 0.0);
+        assert_eq!(
+            Contact::point(p, Vector3::z(), 1e-200).unwrap_err().field,
+            "friction"
+        );
+        assert_eq!(
+            Contact::point(Vector3::new(1e-308, 0.0, 0.0), Vector3::z(), 0.5)
+                .unwrap_err()
+                .field,
+            "position"
+        );
+        assert!(Contact::point(Vector3::new(1e-100, 0.0, 1e100), Vector3::z(), 0.0).is_ok());
+        let tiny = crate::Screw::new(Vector3::new(0.0, 0.0, -1.1e-308), Vector3::zeros());
+        assert_eq!(
+            crate::allocate::validate_wrench(&tiny).unwrap_err().field,
+            "external_wrench.force"
+        );
+        let tiny = crate::Screw::new(Vector3::zeros(), Vector3::new(0.0, 1e-101, 0.0));
+        assert_eq!(
+            crate::allocate::validate_wrench(&tiny).unwrap_err().field,
+            "external_wrench.torque"
+        );
+        assert!(
+            crate::allocate::validate_wrench(&crate::Screw::new(
+                Vector3::zeros(),
+                Vector3::zeros()
+            ))
+            .is_ok()
+        );
     }
 }

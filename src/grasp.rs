@@ -10,9 +10,10 @@ use crate::math::{Real, Vector3};
 use crate::screw::Wrench;
 
 /// The largest number of contacts a grasp may have. The cone program's size
-/// and memory grow linearly in the number of contacts (about 2 KiB each);
-/// 100 000 contacts solve in seconds and a few hundred MiB, while a larger
-/// count is far more likely a generator's bug than a grasp.
+/// and memory grow linearly in the number of contacts (measured: about
+/// 3.5 KiB each, 60 MiB peak for 16 000 contacts); 100 000 contacts fit in
+/// some 400 MiB, while a larger count is far more likely a generator's bug
+/// than a grasp.
 pub const MAX_CONTACTS: usize = 100_000;
 
 /// A validated set of contacts on one rigid object, in the object frame.

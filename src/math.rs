@@ -38,3 +38,49 @@ pub fn skew(v: &Vector3) -> Matrix3 {
 pub fn is_finite3(v: &Vector3) -> bool {
     v.iter().all(|c| c.is_finite())
 }
+
+/// The largest magnitude an input length, force, torque or coefficient may
+/// have. Physical inputs never come near it; beyond it the products the
+/// allocator forms (a position times a force, squared forces) would
+/// overflow.
+pub const MAX_MAGNITUDE: Real = 1e100;
+
+/// The smallest magnitude a nonzero input length, force, torque or
+/// coefficient may have. Below it the squares in a norm underflow to zero,
+/// so a load of 1e-308 N would read as no load and be balanced only to the
+/// solver's absolute tolerance; write 0 for "none".
+pub const MIN_MAGNITUDE: Real = 1e-100;
+
+/// Whether `x` is 0 or finite with magnitude from [`MIN_MAGNITUDE`] to
+/// [`MAX_MAGNITUDE`].
+pub fn in_range(x: Real) -> bool {
+    x == 0.0 || (MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&x.abs())
+}
+
+/// What [`in_range3`] demands, for error messages.
+pub(crate) const RANGE3: &str =
+    "must be three finite numbers, each 0 or of magnitude 1e-100 to 1e100";
+
+/// Whether every component of `v` is [`in_range`].
+pub fn in_range3(v: &Vector3) -> bool {
+    v.iter().all(|c| in_range(*c))
+}
+
+/// `v` as a unit vector: normalised, except that a vector already unit to
+/// within 4 ε is kept as it is, so that reading back a written unit vector
+/// gives the same bits. `None` for zero or non-finite vectors. The largest
+/// component is divided out first, so that neither 1e-200 nor 1e200
+/// under- or overflows the norm.
+pub fn unit(v: &Vector3) -> Option<UnitVector3> {
+    if !is_finite3(v) {
+        return None;
+    }
+    if (v.norm() - 1.0).abs() <= 4.0 * Real::EPSILON {
+        return Some(UnitVector3::new_unchecked(*v));
+    }
+    let big = v.amax();
+    if !(big > 0.0) {
+        return None;
+    }
+    UnitVector3::try_new(v / big, 0.0)
+}

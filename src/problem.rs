@@ -375,6 +375,7 @@ impl Problem {
             v3(raw.external_wrench.force),
             v3(raw.external_wrench.torque.unwrap_or([0.0; 3])),
         );
+        crate::allocate::validate_wrench(&external)?;
         let objective = raw.objective.unwrap_or_default();
         let settings = Settings::default()
             .with_objective(objective)

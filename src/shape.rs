@@ -10,7 +10,7 @@
 //! center + R x_shape`).
 
 use crate::error::InputError;
-use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3, is_finite3};
+use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3};
 
 /// How far a given rotation matrix may be from orthonormal (largest entry
 /// of `RᵀR − I`) and still be accepted; it is then re-orthonormalised.
@@ -74,21 +74,21 @@ pub struct LineHit {
 }
 
 fn positive(field: &str, value: Real) -> Result<(), InputError> {
-    if value.is_finite() && value > 0.0 {
+    if value > 0.0 && crate::math::in_range(value) {
         Ok(())
     } else {
         Err(InputError::new(
             field,
-            format!("must be a positive finite length, got {value}"),
+            format!("must be a positive finite length from 1e-100 to 1e100, got {value}"),
         ))
     }
 }
 
 fn finite_point(field: &str, v: &Vector3) -> Result<(), InputError> {
-    if is_finite3(v) {
+    if crate::math::in_range3(v) {
         Ok(())
     } else {
-        Err(InputError::new(field, "must be three finite numbers"))
+        Err(InputError::new(field, crate::math::RANGE3))
     }
 }
 
@@ -178,7 +178,7 @@ impl Shape {
     ) -> Result<Shape, InputError> {
         finite_point("object.center", &center)?;
         finite_point("object.axis", &axis)?;
-        let axis = UnitVector3::try_new(axis, 0.0)
+        let axis = crate::math::unit(&axis)
             .ok_or_else(|| InputError::new("object.axis", "must be a non-zero direction"))?;
         positive("object.radius", radius)?;
         positive("object.half_height", half_height)?;

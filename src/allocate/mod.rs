@@ -59,7 +59,9 @@ pub use types::{
     Allocation, ContactForce, Fallback, Objective, Path, PathChoice, Settings, SolverTrouble,
     Status, Twist,
 };
-pub use verify::{CONE_TOL, EQUILIBRIUM_TOL, ForceCheck, check_certificate, check_forces};
+pub use verify::{
+    CONE_TOL, EQUILIBRIUM_TOL, ForceCheck, check_certificate, check_forces, validate_wrench,
+};
 
 use crate::error::InputError;
 use crate::grasp::Grasp;

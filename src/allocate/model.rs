@@ -34,7 +34,7 @@ use crate::screw::{Screw, Wrench};
 /// Scaled upper bounds are capped here: a bound a billion times the load
 /// cannot be active in any answer worth having, and left as it is it would
 /// swamp clarabel's relative tolerances. An answer that reaches half the
-/// cap is refused (see [`Layout::cap_reached`]).
+/// cap is refused (see `verify::finish`).
 pub(crate) const BOUND_CAP: Real = 1e9;
 
 /// Lengths and forces that bring a problem to order one.
@@ -253,13 +253,6 @@ impl Layout {
         }
     }
 
-    /// Whether an answer leans on a bound capped at [`BOUND_CAP`] (so the
-    /// cap may have mattered).
-    pub(crate) fn cap_reached(&self, grasp: &Grasp, scaling: &Scaling, x: &[Real]) -> bool {
-        let cols: Vec<usize> = self.slots.iter().map(|s| s.col).collect();
-        cap_reached(grasp, scaling, &cols, x)
-    }
-
     /// The program's data for one grasp, load and scaling.
     pub(crate) fn program(
         &self,
@@ -418,16 +411,6 @@ impl Layout {
     }
 }
 
-/// Whether any contact whose upper bound was capped has its normal force
-/// (variable `cols[i]` of `x`, scaled) at half the cap or more.
-pub(crate) fn cap_reached(grasp: &Grasp, scaling: &Scaling, cols: &[usize], x: &[Real]) -> bool {
-    grasp.contacts().iter().zip(cols).any(|(c, &col)| {
-        c.max_normal_force
-            .is_some_and(|hi| hi / scaling.force > BOUND_CAP)
-            && x.get(col).is_some_and(|n| *n >= 0.5 * BOUND_CAP)
-    })
-}
-
 /// A diagonal CSC matrix (upper triangle, as clarabel takes P), keeping
 /// every diagonal entry, zero or not, so the pattern does not depend on
 /// the values.
@@ -509,17 +492,14 @@ pub(crate) fn judge(
 ) -> Verdict {
     match outcome {
         Outcome::Solved { x, .. } => {
-            if layout.cap_reached(grasp, scaling, x) {
-                return Verdict::Trouble(SolverTrouble::UnverifiedSolution { violation: 1.0 });
-            }
             verify::finish(grasp, external, settings, scaling, layout.locals(x))
         }
-        Outcome::Infeasible { z, .. } => match twist_from_multipliers(scaling, z) {
-            Some(t) if verify::check_certificate(grasp, external, settings.friction_margin, &t) => {
-                Verdict::Infeasible(t)
-            }
-            _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
-        },
+        Outcome::Infeasible { z, .. } => verify::verdict_for_twist(
+            grasp,
+            external,
+            settings.friction_margin,
+            twist_from_multipliers(scaling, z),
+        ),
         Outcome::Unbounded { .. } => Verdict::Trouble(SolverTrouble::UnboundedObjective),
         Outcome::Trouble(t) => Verdict::Trouble(*t),
     }

@@ -17,7 +17,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 
-use super::model::{BOUND_CAP, Kind, Scaling, cap_reached, twist_from_multipliers};
+use super::model::{BOUND_CAP, Kind, Scaling, twist_from_multipliers};
 use super::polish::Local;
 use super::solve::{self, ConeProgram, Outcome, Verdict};
 use super::types::{Allocation, Fallback, Objective, Path, Settings, SolverTrouble};
@@ -310,29 +310,15 @@ impl ScrewPath {
     ) -> Verdict {
         match outcome {
             Outcome::Solved { x, .. } => {
-                if cap_reached(grasp, &self.scaling, &[0, 1, 2], x) {
-                    return Verdict::Trouble(SolverTrouble::UnverifiedSolution { violation: 1.0 });
-                }
                 verify::finish(grasp, external, settings, &self.scaling, self.locals(x))
             }
-            Outcome::Infeasible { z, .. } => {
-                let twist = self
-                    .multipliers(z)
-                    .and_then(|l| twist_from_multipliers(&self.scaling, &l));
-                match twist {
-                    Some(t)
-                        if verify::check_certificate(
-                            grasp,
-                            external,
-                            settings.friction_margin,
-                            &t,
-                        ) =>
-                    {
-                        Verdict::Infeasible(t)
-                    }
-                    _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
-                }
-            }
+            Outcome::Infeasible { z, .. } => verify::verdict_for_twist(
+                grasp,
+                external,
+                settings.friction_margin,
+                self.multipliers(z)
+                    .and_then(|l| twist_from_multipliers(&self.scaling, &l)),
+            ),
             Outcome::Unbounded { .. } => Verdict::Trouble(SolverTrouble::UnboundedObjective),
             Outcome::Trouble(t) => Verdict::Trouble(*t),
         }

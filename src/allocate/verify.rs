@@ -7,13 +7,13 @@
 //! checked to be a certificate by the power argument of
 //! [`check_certificate`].
 
-use super::model::Scaling;
+use super::model::{BOUND_CAP, Scaling};
 use super::polish::{Frame, Local, polish, to_si};
 use super::solve::Verdict;
 use super::types::{Settings, SolverTrouble, Twist};
 use crate::error::InputError;
 use crate::grasp::Grasp;
-use crate::math::{Real, Vector3, is_finite3};
+use crate::math::{Real, Vector3, in_range3};
 use crate::screw::Wrench;
 
 /// The largest equilibrium residual an `optimal` answer may have, relative
@@ -55,17 +55,19 @@ impl ForceCheck {
     }
 }
 
-pub(crate) fn validate_wrench(w: &Wrench) -> Result<(), InputError> {
-    if !is_finite3(&w.resultant) {
+/// Checks an external wrench: every component 0 or finite with magnitude
+/// from [`crate::math::MIN_MAGNITUDE`] to [`crate::math::MAX_MAGNITUDE`]; errors name `external_wrench.force` or `.torque`.
+pub fn validate_wrench(w: &Wrench) -> Result<(), InputError> {
+    if !in_range3(&w.resultant) {
         return Err(InputError::new(
             "external_wrench.force",
-            "must be three finite numbers",
+            crate::math::RANGE3,
         ));
     }
-    if !is_finite3(&w.moment) {
+    if !in_range3(&w.moment) {
         return Err(InputError::new(
             "external_wrench.torque",
-            "must be three finite numbers",
+            crate::math::RANGE3,
         ));
     }
     Ok(())
@@ -160,6 +162,16 @@ pub(crate) fn finish(
     scaling: &Scaling,
     mut locals: Vec<Local>,
 ) -> Verdict {
+    // An answer that leans on a bound capped at BOUND_CAP may be the cap's,
+    // not the problem's: refused.
+    let capped = grasp.contacts().iter().zip(&locals).any(|(c, v)| {
+        c.max_normal_force
+            .is_some_and(|hi| hi / scaling.force > BOUND_CAP)
+            && v[0] >= 0.5 * BOUND_CAP
+    });
+    if capped {
+        return Verdict::Trouble(SolverTrouble::UnverifiedSolution { violation: 1.0 });
+    }
     let frames = Frame::all(grasp, settings, scaling);
     polish(&frames, scaling.scaled_wrench(external), &mut locals);
     let raw = to_si(&frames, scaling, &locals);
@@ -173,6 +185,22 @@ pub(crate) fn finish(
         Verdict::Trouble(SolverTrouble::UnverifiedSolution {
             violation: check.worst(),
         })
+    }
+}
+
+/// The verdict on a claimed infeasibility with its escape twist (if one
+/// could be read off the solver's certificate).
+pub(crate) fn verdict_for_twist(
+    grasp: &Grasp,
+    external: &Wrench,
+    friction_margin: Real,
+    twist: Option<Twist>,
+) -> Verdict {
+    match twist {
+        Some(t) if check_certificate(grasp, external, friction_margin, &t) => {
+            Verdict::Infeasible(t)
+        }
+        _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
     }
 }
 

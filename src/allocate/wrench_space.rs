@@ -255,32 +255,14 @@ impl WrenchLayout {
     ) -> Verdict {
         match outcome {
             Outcome::Solved { z, .. } => {
-                let locals = self.locals(z);
-                let capped = grasp.contacts().iter().zip(&locals).any(|(c, v)| {
-                    c.max_normal_force
-                        .is_some_and(|hi| hi / scaling.force > BOUND_CAP)
-                        && v[0] >= 0.5 * BOUND_CAP
-                });
-                if capped {
-                    return Verdict::Trouble(SolverTrouble::UnverifiedSolution { violation: 1.0 });
-                }
-                verify::finish(grasp, external, settings, scaling, locals)
+                verify::finish(grasp, external, settings, scaling, self.locals(z))
             }
-            Outcome::Unbounded { x, .. } => {
-                match twist_from_multipliers(scaling, x.get(..6).unwrap_or(&[])) {
-                    Some(t)
-                        if verify::check_certificate(
-                            grasp,
-                            external,
-                            settings.friction_margin,
-                            &t,
-                        ) =>
-                    {
-                        Verdict::Infeasible(t)
-                    }
-                    _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
-                }
-            }
+            Outcome::Unbounded { x, .. } => verify::verdict_for_twist(
+                grasp,
+                external,
+                settings.friction_margin,
+                twist_from_multipliers(scaling, x.get(..6).unwrap_or(&[])),
+            ),
             // The dual always has a strictly feasible point (λ = 0): a claim
             // that it has none is numerical trouble.
             Outcome::Infeasible { .. } => Verdict::Trouble(SolverTrouble::NumericalError),

@@ -32,21 +32,10 @@ pub fn parse_solve(data: &[u8]) {
     let Ok(p) = Problem::from_json(text) else {
         return;
     };
-    // Round trip: what we write, we read back as the same problem (normals
-    // are normalised again on reading, which may move their last bit).
+    // Round trip: what we write, we read back as the same problem, bit
+    // for bit.
     let again = Problem::from_json(&p.to_json().to_string()).expect("a written problem reads back");
-    assert_eq!(again.grasp.len(), p.grasp.len());
-    for (a, b) in again.grasp.contacts().iter().zip(p.grasp.contacts()) {
-        assert!((a.normal.into_inner() - b.normal.into_inner()).amax() <= 4.0 * f64::EPSILON);
-        assert_eq!(
-            (a.position, a.model, a.min_normal_force, a.max_normal_force),
-            (b.position, b.model, b.min_normal_force, b.max_normal_force)
-        );
-    }
-    assert_eq!(
-        (&again.name, again.external, again.settings, &again.object),
-        (&p.name, p.external, p.settings, &p.object)
-    );
+    assert_eq!(again, p, "round trip changed the problem");
     if p.grasp.len() > 48 {
         return; // solvable, but too slow for a fuzzing iteration
     }
