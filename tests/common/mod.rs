@@ -93,11 +93,27 @@ pub fn measure(grasp: &Grasp, w: &Screw, margin: Real, a: &Allocation) -> Measur
         .map(|c| (c.position - centroid).norm())
         .fold(0.0, Real::max);
     let spread = if spread > 0.0 { spread } else { 1.0 };
+    let lo = cs.iter().map(|c| c.min_normal_force).fold(0.0, Real::max);
     let fscale = a
         .contacts
         .iter()
         .map(|f| f.force.norm())
-        .fold(w.resultant.norm(), Real::max);
+        .fold(w.resultant.norm().max(lo), Real::max);
+    if fscale == 0.0 {
+        // No load and no force: exact, or not at all.
+        let idle = a
+            .contacts
+            .iter()
+            .all(|c| c.force == Vector3::zeros() && c.torsion == 0.0)
+            && w.moment == Vector3::zeros();
+        let v = if idle { 0.0 } else { Real::INFINITY };
+        return Measured {
+            equilibrium: v,
+            cone: v,
+            bound: v,
+            consistency: v,
+        };
+    }
     let mut fsum = w.resultant;
     let mut msum = w.moment - centroid.cross(&w.resultant);
     let (mut cone, mut bound, mut consistency) = (0.0f64, 0.0f64, 0.0f64);
@@ -221,7 +237,9 @@ pub fn certificate_holds(grasp: &Grasp, w: &Screw, margin: Real, twist: &Screw) 
         let keep = 1.0 - margin;
         // least power per newton of normal force
         let least = gn - ((keep * mu * gt).powi(2) + (keep * gamma * spin).powi(2)).sqrt();
-        speed = speed.max(g.norm());
+        // The twist's size here: the point's speed and the torsion lever's
+        // share of the spin.
+        speed = speed.max(g.norm() + keep * gamma * omega.norm());
         per_contact.push((least, c.min_normal_force, c.max_normal_force));
     }
     for (least, lo, hi) in per_contact {

@@ -1,0 +1,337 @@
+//! Degenerate geometry and resource limits: each gets a named outcome.
+
+mod common;
+
+use std::process::Command;
+
+use assert_cmd::cargo::CommandCargoExt;
+use common::*;
+use screwgrasp::allocate::{Path, Settings, Status, allocate};
+use screwgrasp::random::{ModelMix, RandomSpec, random_problem};
+use screwgrasp::{Contact, ContactModel, Grasp, MAX_CONTACTS, Real, Screw, Vector3};
+
+fn solve(grasp: &Grasp, w: &Screw) -> screwgrasp::allocate::Allocation {
+    let a = allocate(grasp, w, &Settings::default()).unwrap();
+    match a.status {
+        Status::Optimal => assert_verified(grasp, w, 0.0, &a, 1e-9, "degenerate"),
+        Status::Infeasible => assert!(certificate_holds(grasp, w, 0.0, &a.escape.unwrap())),
+        Status::SolverFailure => panic!("solver failure: {:?}", a.trouble),
+    }
+    a
+}
+
+fn v(x: Real, y: Real, z: Real) -> Vector3 {
+    Vector3::new(x, y, z)
+}
+
+#[test]
+fn all_contacts_at_one_point() {
+    let p = v(0.01, 0.02, 0.03);
+    // Three point contacts at one point, normals spanning a cone: they hold a
+    // push into that cone...
+    let cs = [v(0.0, 0.0, 1.0), v(0.3, 0.0, 1.0), v(0.0, 0.3, 1.0)]
+        .map(|n| Contact::point(p, n, 0.5).unwrap());
+    let g = Grasp::new(cs.to_vec()).unwrap();
+    let push = Screw::force_at(v(0.1, 0.1, -5.0), p);
+    assert_eq!(solve(&g, &push).status, Status::Optimal);
+    // ... but no torque about the point: infeasible, escaping by the rotation
+    // that torque drives, with no solve needed.
+    let twisting = push + Screw::couple(v(0.1, 0.0, 0.0));
+    let a = solve(&g, &twisting);
+    assert_eq!((a.status, a.iterations), (Status::Infeasible, 0));
+    let t = a.escape.unwrap();
+    assert!(
+        t.moment_at(&p).norm() < 1e-12,
+        "a pure rotation about the common point"
+    );
+    assert!((t.resultant.normalize() - v(1.0, 0.0, 0.0)).norm() < 1e-12);
+    // Soft fingers there can take a torque about their normal by torsion.
+    let soft = Grasp::new(vec![Contact::soft(p, v(0.0, 0.0, 1.0), 0.5, 0.01).unwrap()]).unwrap();
+    let spin = Screw::force_at(v(0.0, 0.0, -5.0), p) + Screw::couple(v(0.0, 0.0, 0.02));
+    let a = solve(&soft, &spin);
+    assert_eq!(a.status, Status::Optimal);
+    assert!((a.contacts[0].torsion + 0.02).abs() < 1e-9);
+}
+
+#[test]
+fn collinear_contacts() {
+    // Point contacts along the x axis cannot resist torque about it.
+    let cs: Vec<Contact> = (0..4)
+        .map(|i| {
+            Contact::point(
+                v(0.02 * i as Real, 0.0, 0.0),
+                v(0.0, if i % 2 == 0 { 1.0 } else { -1.0 }, 0.5),
+                0.6,
+            )
+            .unwrap()
+        })
+        .collect();
+    let g = Grasp::new(cs).unwrap();
+    let a = solve(&g, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.01, 0.0, 0.0)));
+    assert_eq!(a.status, Status::Infeasible);
+    let t = a.escape.unwrap();
+    assert!(
+        t.resultant.normalize().x.abs() > 1.0 - 1e-6,
+        "escape by rotating about the line: {t:?}"
+    );
+    // Without torque about the line they hold the load.
+    assert_eq!(
+        solve(&g, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0))).status,
+        Status::Optimal
+    );
+    // Three collinear contacts: the screw path's basis does not exist, and says why.
+    let three = Grasp::new(g.contacts()[..3].to_vec()).unwrap();
+    let a = solve(&three, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0)));
+    assert_eq!(
+        a.path.fallback().map(|f| f.code()),
+        Some("collinear_contacts")
+    );
+}
+
+#[test]
+fn zero_load_needs_exactly_zero_force() {
+    let p = random_problem(
+        &RandomSpec {
+            contacts: 5,
+            models: ModelMix::Mixed,
+            ..RandomSpec::default()
+        },
+        3,
+    )
+    .unwrap();
+    let a = solve(&p.grasp, &Screw::ZERO);
+    assert_eq!(
+        (a.status, a.path, a.iterations),
+        (Status::Optimal, Path::ZeroLoad, 0)
+    );
+    assert!(
+        a.contacts
+            .iter()
+            .all(|c| c.force == Vector3::zeros() && c.torsion == 0.0)
+    );
+    assert_eq!(a.objective_value, Some(0.0));
+    // A lower bound makes it a real problem again.
+    let mut cs = p.grasp.contacts().to_vec();
+    cs[0].min_normal_force = 1.0;
+    let a = allocate(&Grasp::new(cs).unwrap(), &Screw::ZERO, &Settings::default()).unwrap();
+    assert_ne!(a.path, Path::ZeroLoad);
+}
+
+#[test]
+fn no_friction_anywhere() {
+    // μ = 0 on every point contact behaves as frictionless.
+    let p = random_problem(
+        &RandomSpec {
+            contacts: 8,
+            friction: (0.0, 0.0),
+            ..RandomSpec::default()
+        },
+        9,
+    )
+    .unwrap();
+    let frictionless = Grasp::new(
+        p.grasp
+            .contacts()
+            .iter()
+            .map(|c| Contact {
+                model: ContactModel::Frictionless,
+                ..*c
+            })
+            .collect(),
+    )
+    .unwrap();
+    let (a, b) = (
+        solve(&p.grasp, &p.external),
+        solve(&frictionless, &p.external),
+    );
+    assert_eq!(a.status, b.status);
+    if a.status == Status::Optimal {
+        assert!(
+            (a.objective_value.unwrap() - b.objective_value.unwrap()).abs()
+                <= 1e-7 * b.objective_value.unwrap()
+        );
+        assert!(
+            a.contacts
+                .iter()
+                .all(|c| c.tangential_force.norm() <= 1e-12 * c.force.norm().max(1.0))
+        );
+    }
+}
+
+#[test]
+fn a_single_contact() {
+    let c = Contact::point(v(0.0, 0.0, -0.05), v(0.0, 0.0, 1.0), 0.5).unwrap();
+    let g = Grasp::new(vec![c]).unwrap();
+    // A push through the contact, inside its cone: held.
+    let a = solve(&g, &Screw::force_at(v(1.0, 0.0, -4.0), c.position));
+    assert_eq!(a.status, Status::Optimal);
+    assert!((a.contacts[0].normal_force - 4.0).abs() < 1e-9);
+    // Outside the cone, or off its line of action: not.
+    assert_eq!(
+        solve(&g, &Screw::force_at(v(3.0, 0.0, -4.0), c.position)).status,
+        Status::Infeasible
+    );
+    assert_eq!(
+        solve(&g, &Screw::wrench(v(0.0, 0.0, -4.0), v(0.0, 0.0, 0.0))).status,
+        Status::Optimal
+    );
+    assert_eq!(
+        solve(&g, &Screw::wrench(v(0.0, 0.0, -4.0), v(0.1, 0.0, 0.0))).status,
+        Status::Infeasible
+    );
+}
+
+#[test]
+fn a_thousand_contacts() {
+    let p = random_problem(
+        &RandomSpec {
+            contacts: 1000,
+            models: ModelMix::Mixed,
+            ..RandomSpec::default()
+        },
+        11,
+    )
+    .unwrap();
+    let a = solve(&p.grasp, &p.external);
+    assert_eq!(a.status, Status::Optimal);
+    assert_eq!(a.contacts.len(), 1000);
+}
+
+#[test]
+fn too_many_contacts_are_refused() {
+    let c = Contact::point(v(0.0, 0.0, 0.0), v(0.0, 0.0, 1.0), 0.5).unwrap();
+    let e = Grasp::new(vec![c; MAX_CONTACTS + 1]).unwrap_err();
+    assert_eq!(e.field, "contacts");
+    assert!(e.problem.contains("exceed the limit"));
+    assert!(Grasp::new(Vec::new()).is_err());
+}
+
+fn bin() -> Command {
+    let mut c = Command::cargo_bin("screwgrasp").unwrap();
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn huge_files_are_refused_without_reading_them() {
+    let dir = tempfile::tempdir().unwrap();
+    // 100 MB of whitespace around a valid problem: refused by its size.
+    let big = dir.path().join("big.json");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(100 * 1024 * 1024).unwrap();
+    let out = bin().args(["solve"]).arg(&big).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("more than the 64 MiB"), "{err}");
+    // A million contacts written compactly (under the size limit): read,
+    // then refused by the contact limit, as one line, without trouble.
+    let million = dir.path().join("million.json");
+    let contact = r#"{"position":[0,0,0],"normal":[0,0,1],"friction":0}"#;
+    let mut text = String::from(r#"{"external_wrench":{"force":[0,0,-1]},"contacts":["#);
+    for i in 0..1_000_000 {
+        if i > 0 {
+            text.push(',');
+        }
+        text.push_str(contact);
+    }
+    text.push_str("]}");
+    assert!(text.len() < 64 * 1024 * 1024);
+    std::fs::write(&million, text).unwrap();
+    let out = bin().args(["solve"]).arg(&million).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("contacts: 1000000 contacts exceed the limit of 100000"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1);
+    // JSON nested ten thousand deep: a parse error, not a stack overflow.
+    let deep = dir.path().join("deep.json");
+    std::fs::write(
+        &deep,
+        format!("{}{}", "[".repeat(10_000), "]".repeat(10_000)),
+    )
+    .unwrap();
+    let out = bin().args(["solve"]).arg(&deep).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("recursion limit"));
+    // A .jsonl line over the limit: reported on its line, the batch goes on.
+    let lines = dir.path().join("lines.jsonl");
+    let good = std::fs::read_to_string("problems/tripod_sphere.json")
+        .unwrap()
+        .replace('\n', " ");
+    let mut body = good.clone();
+    body.push('\n');
+    body.push_str(&" ".repeat(65 * 1024 * 1024));
+    body.push('\n');
+    body.push_str(&good);
+    body.push('\n');
+    std::fs::write(&lines, body).unwrap();
+    let out = bin().args(["batch"]).arg(&lines).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let statuses: Vec<String> = stdout
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["status"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(statuses, ["optimal", "invalid_input", "optimal"]);
+}
+
+/// Peak resident memory (KiB) of `screwgrasp solve FILE`, by Python's
+/// `resource` module; None where python3 is missing.
+fn peak_rss_kib(file: &std::path::Path) -> Option<u64> {
+    let exe = assert_cmd::cargo::cargo_bin("screwgrasp");
+    let script = "import resource, subprocess, sys\n\
+                  r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL)\n\
+                  print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)";
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(exe)
+        .arg("solve")
+        .arg(file)
+        .output()
+        .ok()?;
+    let text = String::from_utf8(out.stdout).ok()?;
+    let mut it = text.split_whitespace();
+    assert_eq!(it.next()?, "0", "the solve failed");
+    it.next()?.parse().ok()
+}
+
+#[test]
+fn memory_grows_linearly_with_the_contacts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut peaks = Vec::new();
+    for n in [1000u64, 16_000] {
+        let out = dir.path().join(format!("g{n}"));
+        let ok = bin()
+            .args([
+                "generate",
+                "--count",
+                "1",
+                "--models",
+                "mixed",
+                "--contacts",
+                &n.to_string(),
+            ])
+            .arg(&out)
+            .status()
+            .unwrap();
+        assert!(ok.success());
+        let Some(kib) = peak_rss_kib(&out.join("problem_000000.json")) else {
+            eprintln!("python3 is not available: peak memory not measured");
+            return;
+        };
+        peaks.push(kib);
+    }
+    let per_contact = (peaks[1] as Real - peaks[0] as Real) / 15_000.0;
+    assert!(
+        per_contact < 8.0,
+        "{per_contact:.1} KiB per contact ({peaks:?} KiB)"
+    );
+}
