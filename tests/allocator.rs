@@ -80,6 +80,9 @@ fn random_grasps_pass_the_independent_check() {
 fn three_contact_paths_agree() {
     let mut compared = 0;
     let mut worst: Real = 0.0;
+    // Optimal screw-path answers, and how many of them the dense method
+    // found alone (one attempt), without clarabel.
+    let (mut optimal, mut dense_alone) = (0, 0);
     let mut seed = 10_000;
     while compared < 1500 {
         seed += 1;
@@ -133,6 +136,8 @@ fn three_contact_paths_agree() {
                 "seed {seed} {objective}: screw {s} general {g} ({rel:e})"
             );
             assert_verified(&p.grasp, &p.external, 0.0, &screw, TOL, "screw path");
+            optimal += 1;
+            dense_alone += usize::from(screw.attempts == 1);
         } else {
             assert!(certificate_holds(
                 &p.grasp,
@@ -144,6 +149,11 @@ fn three_contact_paths_agree() {
         compared += 1;
     }
     println!("worst relative objective difference: {worst:e}");
+    println!("dense method alone: {dense_alone} of {optimal} optimal");
+    assert!(
+        dense_alone * 100 >= optimal * 95,
+        "the dense method solved only {dense_alone} of {optimal}"
+    );
 }
 
 #[test]

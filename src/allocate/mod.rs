@@ -25,7 +25,11 @@
 //! - the screw path, three point or soft contacts: the §5 bi-orthogonal
 //!   basis of the seed paper gives the tangential forces as an affine
 //!   function of the normal forces (and torsions), so only those are
-//!   variables and equilibrium holds by construction.
+//!   variables and equilibrium holds by construction. So small a program
+//!   (3 to 7 variables) is solved first by a dense interior-point method
+//!   of our own (`dense_ipm`), a fraction of clarabel's fixed cost per
+//!   solve; clarabel takes over whenever that does not converge
+//!   (infeasible problems among them, which need its certificates).
 //!
 //! Both are scaled before clarabel sees them (lengths by the contacts'
 //! spread about their centroid, forces by the load) and unscaled after, so
@@ -40,6 +44,7 @@
 mod baseline;
 mod closure;
 mod compare;
+mod dense_ipm;
 mod model;
 mod polish;
 mod reusable;

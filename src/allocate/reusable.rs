@@ -16,8 +16,10 @@
 //!    the sparsity pattern, equilibration and symbolic factorisation are
 //!    reused. Contact data that keeps the structure (same models, same
 //!    bounds present, same objective) is updated the same way in `A`, `P`.
-//! 3. **Cached geometry**: the screw path's §5 basis and map are computed
-//!    once per grasp, only the load term per cycle.
+//! 3. **Cached geometry**: the screw path's §5 basis, map and the dense
+//!    form of its program are computed once per grasp, only the load term
+//!    per cycle; the dense interior-point method solves it, and the kept
+//!    clarabel solver only when that does not converge.
 //!
 //! clarabel has no warm start: every solve still begins from its default
 //! point. Every answer goes through the same polish and independent check
@@ -147,16 +149,27 @@ impl ReusableAllocator {
             Engine::Screw(path) => {
                 path.reload(grasp, external);
                 let path = &**path;
-                let (b, q) = path.load_vectors(grasp, settings);
-                let judge = |o: &Outcome| path.judge(grasp, external, settings, o);
-                attempt(
-                    &mut self.solver,
-                    &mut self.builds,
-                    settings,
-                    judge,
-                    |s| s.update_b(&b).is_ok() && s.update_q(&q).is_ok(),
-                    || path.program(grasp, settings),
-                )
+                // The dense method first (no setup to keep); the kept
+                // clarabel solver where it does not converge.
+                path.solve_dense(grasp, external, settings)
+                    .or_else(|spent| {
+                        let (b, q) = path.load_vectors(grasp, settings);
+                        let judge = |o: &Outcome| path.judge(grasp, external, settings, o);
+                        attempt(
+                            &mut self.solver,
+                            &mut self.builds,
+                            settings,
+                            judge,
+                            |s| s.update_b(&b).is_ok() && s.update_q(&q).is_ok(),
+                            || path.program(grasp, settings),
+                        )
+                        .map(|mut run| {
+                            run.iterations = run.iterations.saturating_add(spent);
+                            run.attempts = run.attempts.saturating_add(1);
+                            run
+                        })
+                        .map_err(|more| more.saturating_add(spent))
+                    })
             }
             Engine::Primal(layout) => {
                 let layout = &*layout;

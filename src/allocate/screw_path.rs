@@ -17,9 +17,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 
+use super::dense_ipm::DenseProgram;
 use super::model::{BOUND_CAP, Kind, Scaling, twist_from_multipliers};
 use super::polish::Local;
-use super::solve::{self, ConeProgram, Outcome, Verdict};
+use super::solve::{self, ConeProgram, Outcome, Run, Verdict};
 use super::types::{Allocation, Fallback, Objective, Path, Settings, SolverTrouble};
 use super::verify;
 use crate::closed_form::FrictionBasis;
@@ -58,6 +59,9 @@ pub(crate) struct ScrewPath {
     cols: Vec<[Vector3; 3]>,
     /// The §5 basis in the scaled frame.
     basis: FrictionBasis,
+    /// The program's load-independent data for the dense interior-point
+    /// method, tried before clarabel.
+    dense: Option<DenseProgram>,
 }
 
 impl ScrewPath {
@@ -111,7 +115,7 @@ impl ScrewPath {
                 cols.push(basis.friction_forces(&-Screw::couple(nu * g[j])));
             }
         }
-        Ok(ScrewPath {
+        let mut path = ScrewPath {
             scaling,
             kinds,
             mu,
@@ -124,7 +128,11 @@ impl ScrewPath {
             t0,
             cols,
             basis,
-        })
+            dense: None,
+        };
+        let program = path.program(grasp, settings);
+        path.dense = DenseProgram::new(&program.p, &program.a, &program.cones);
+        Ok(path)
     }
 
     /// The same grasp under another load: only the force scale and the
@@ -324,10 +332,39 @@ impl ScrewPath {
         }
     }
 
-    /// Solves (fast, then robust settings if needed) and judges.
-    /// With `strict`, only clean answers are taken (no last, relaxed rung):
-    /// where the screw path would need one, the general path is the better
-    /// place to go.
+    /// The dense interior-point method on this program (see
+    /// [`super::dense_ipm`]): `Ok` with a verified optimum, else `Err` with
+    /// the iterations it spent, and clarabel takes over.
+    pub(crate) fn solve_dense(
+        &self,
+        grasp: &Grasp,
+        external: &Wrench,
+        settings: &Settings,
+    ) -> Result<Run, u32> {
+        let Some(dense) = &self.dense else {
+            return Err(0);
+        };
+        let (b, q) = self.load_vectors(grasp, settings);
+        let found = dense.solve(&b, &q)?;
+        let outcome = Outcome::Solved {
+            x: found.x,
+            z: found.z,
+            almost: false,
+        };
+        match self.judge(grasp, external, settings, &outcome) {
+            verdict @ Verdict::Optimal { .. } => Ok(Run {
+                verdict,
+                iterations: found.iterations,
+                attempts: 1,
+            }),
+            _ => Err(found.iterations),
+        }
+    }
+
+    /// Solves (the dense method, then clarabel's fast and robust settings
+    /// if needed) and judges. With `strict`, only clean answers are taken
+    /// (no last, relaxed rung): where the screw path would need one, the
+    /// general path is the better place to go.
     pub(crate) fn solve(
         &self,
         grasp: &Grasp,
@@ -335,15 +372,21 @@ impl ScrewPath {
         settings: &Settings,
         strict: bool,
     ) -> Allocation {
+        let spent = match self.solve_dense(grasp, external, settings) {
+            Ok(run) => return run.into_allocation(settings.objective, Path::Screw),
+            Err(spent) => spent,
+        };
         let program = self.program(grasp, settings);
         let ladder = if strict {
             solve::Ladder::Strict
         } else {
             solve::Ladder::Full
         };
-        let run = solve::run_ladder_with(&program, settings.max_iterations, ladder, |o| {
+        let mut run = solve::run_ladder_with(&program, settings.max_iterations, ladder, |o| {
             self.judge(grasp, external, settings, o)
         });
+        run.iterations = run.iterations.saturating_add(spent);
+        run.attempts = run.attempts.saturating_add(u32::from(self.dense.is_some()));
         run.into_allocation(settings.objective, Path::Screw)
     }
 }

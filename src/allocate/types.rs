@@ -207,7 +207,10 @@ impl Fallback {
 pub enum Path {
     /// The general path (any number of contacts).
     General,
-    /// The three-contact screw path.
+    /// The three-contact screw path. Its program (3 to 7 variables) is
+    /// solved first by a small dense interior-point method (module
+    /// `dense_ipm`, far below clarabel's per-solve overhead) and by clarabel
+    /// whenever that does not converge (infeasible problems, for one).
     Screw,
     /// The general path, for a three-contact grasp the screw path could not
     /// take, and why.
@@ -355,9 +358,10 @@ pub struct Allocation {
     pub trouble: Option<SolverTrouble>,
     /// Interior-point iterations, summed over attempts.
     pub iterations: u32,
-    /// clarabel runs: 1 normally; 2 to 4 when the fast settings' answer
-    /// needed the robust settings or a cleaner infeasibility certificate;
-    /// 0 when nothing was solved.
+    /// Solver runs: 1 normally (clarabel's, or on the screw path the dense
+    /// method's); more when an answer needed clarabel after the dense
+    /// method, clarabel's robust settings or a cleaner infeasibility
+    /// certificate; 0 when nothing was solved.
     pub attempts: u32,
     /// Wall time of the whole allocation: setup, solve and checks.
     pub solve_time: Duration,
