@@ -150,5 +150,26 @@ fn reusable(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, scaling, three_contact, reusable);
+/// Large grasps, 125 to 1000 mixed contacts: time should stay linear.
+fn large(c: &mut Criterion) {
+    let mut g = c.benchmark_group("allocator");
+    g.sample_size(10);
+    g.warm_up_time(Duration::from_secs(1));
+    g.measurement_time(Duration::from_secs(6));
+    for n in [125usize, 250, 500, 1000] {
+        let spec = RandomSpec {
+            contacts: n,
+            models: ModelMix::Mixed,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, 77).unwrap();
+        let s = Settings::default();
+        g.bench_function(BenchmarkId::new("large", n), |b| {
+            b.iter(|| black_box(allocate(&p.grasp, &p.external, &s)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, scaling, three_contact, reusable, large);
 criterion_main!(benches);
