@@ -61,6 +61,12 @@ const LOOSE_TOL: Real = 1e-8;
 /// screw path's programs; a program that needs more goes to clarabel).
 pub(crate) const MAX_ITER: u32 = 30;
 
+/// How far a warm start's `s` and `z` are moved into the interior (times
+/// `e`; the data are of order one). Measured on the reusable bench's load
+/// cycles: 1e-3 to 1e-1 all take about 6 iterations where a cold start
+/// takes 10; the middle is kept.
+pub(crate) const WARM_SHIFT: Real = 1e-2;
+
 /// Iterates beyond this (the program is scaled to order one) mean the
 /// program is infeasible or unbounded.
 const DIVERGED: Real = 1e12;
@@ -99,6 +105,7 @@ pub(crate) struct DenseProgram {
 #[derive(Clone, Debug)]
 pub(crate) struct DenseSolution {
     pub x: Vec<Real>,
+    pub s: Vec<Real>,
     pub z: Vec<Real>,
     pub iterations: u32,
 }
@@ -221,18 +228,41 @@ impl DenseProgram {
     /// Minimises `½ xᵀ P x + qᵀ x` subject to `A x + s = b`, `s ∈ K`.
     /// `Err` with the iterations spent unless the tolerances were met (see
     /// the module documentation): the caller then solves with clarabel.
-    pub(crate) fn solve(&self, b: &[Real], q: &[Real]) -> Result<DenseSolution, u32> {
+    ///
+    /// `warm`, an optimum of the same program under nearby data (the last
+    /// control cycle's), is the starting point when given: its `x`, and its
+    /// `s` and `z` moved into the interior by [`WARM_SHIFT`] times `e`.
+    pub(crate) fn solve(
+        &self,
+        b: &[Real],
+        q: &[Real],
+        warm: Option<&DenseSolution>,
+    ) -> Result<DenseSolution, u32> {
         let mut spent = 0;
-        self.iterate(b, q, &mut spent).ok_or(spent)
+        self.iterate(b, q, warm, &mut spent).ok_or(spent)
     }
 
     /// [`DenseProgram::solve`], counting iterations in `spent`.
-    fn iterate(&self, b: &[Real], q: &[Real], spent: &mut u32) -> Option<DenseSolution> {
+    fn iterate(
+        &self,
+        b: &[Real],
+        q: &[Real],
+        warm: Option<&DenseSolution>,
+        spent: &mut u32,
+    ) -> Option<DenseSolution> {
         let (m, n) = (self.m, self.n);
         if b.len() != m || q.len() != n || b.iter().chain(q).any(|v| !v.is_finite()) {
             return None;
         }
-        let (mut x, mut s, mut z) = self.start(b, q)?;
+        let (mut x, mut s, mut z) = match warm {
+            Some(w) if w.x.len() == n && w.s.len() == m && w.z.len() == m => {
+                let (mut s, mut z) = (w.s.clone(), w.z.clone());
+                self.add_identity(&mut s, WARM_SHIFT);
+                self.add_identity(&mut z, WARM_SHIFT);
+                (w.x.clone(), s, z)
+            }
+            _ => self.start(b, q)?,
+        };
         let b_scale = 1.0 + amax(b);
         let q_scale = 1.0 + amax(q);
         let mut rp = vec![0.0; m];
@@ -277,6 +307,7 @@ impl DenseProgram {
             let relative_gap = gap / (1.0 + objective.abs());
             let here = || DenseSolution {
                 x: x.clone(),
+                s: s.clone(),
                 z: z.clone(),
                 iterations: it,
             };
@@ -323,12 +354,7 @@ impl DenseProgram {
             for k in 0..m {
                 rhs[k] = -ll[k] - rhs[k];
             }
-            for block in &self.blocks {
-                let e = block.start..block.start + if block.soc { 1 } else { block.dim };
-                for k in e {
-                    rhs[k] += sigma * mu;
-                }
-            }
+            self.add_identity(&mut rhs, sigma * mu);
             if !self.direction(&lin, &rp, &rd, &rhs, &mut step, &mut scratch) {
                 return acceptable;
             }
@@ -399,12 +425,16 @@ impl DenseProgram {
             })
             .fold(Real::INFINITY, Real::min);
         if least <= 0.0 {
-            let shift = 1.0 - least;
-            for bl in &self.blocks {
-                let e = bl.start..bl.start + if bl.soc { 1 } else { bl.dim };
-                for k in e {
-                    u[k] += shift;
-                }
+            self.add_identity(u, 1.0 - least);
+        }
+    }
+
+    /// `u += t e`, with `e` the cone's identity.
+    fn add_identity(&self, u: &mut [Real], t: Real) {
+        for bl in &self.blocks {
+            let e = bl.start..bl.start + if bl.soc { 1 } else { bl.dim };
+            for k in e {
+                u[k] += t;
             }
         }
     }
@@ -890,7 +920,7 @@ mod tests {
                 SupportedConeT::NonnegativeConeT(1),
             ];
             let dense = DenseProgram::new(&p, &a, &cones).unwrap();
-            let ours = dense.solve(&b, &q).unwrap();
+            let ours = dense.solve(&b, &q, None).unwrap();
             let program = ConeProgram {
                 form: Form::Screw,
                 p,
@@ -921,6 +951,6 @@ mod tests {
             &[SupportedConeT::NonnegativeConeT(2)],
         )
         .unwrap();
-        assert!(dense.solve(&[-1.0, 0.0], &[1.0]).is_err());
+        assert!(dense.solve(&[-1.0, 0.0], &[1.0], None).is_err());
     }
 }

@@ -18,8 +18,9 @@
 //!    bounds present, same objective) is updated the same way in `A`, `P`.
 //! 3. **Cached geometry**: the screw path's §5 basis, map and the dense
 //!    form of its program are computed once per grasp, only the load term
-//!    per cycle; the dense interior-point method solves it, and the kept
-//!    clarabel solver only when that does not converge.
+//!    per cycle; the dense interior-point method solves it, warm-started
+//!    from the last cycle's optimum, and the kept clarabel solver only
+//!    when that does not converge.
 //!
 //! clarabel has no warm start: every solve still begins from its default
 //! point. Every answer goes through the same polish and independent check
@@ -30,6 +31,7 @@ use std::time::Instant;
 
 use clarabel::solver::{DefaultSolver, IPSolver};
 
+use super::dense_ipm::DenseSolution;
 use super::model::{Layout, Scaling};
 use super::polish::Local;
 use super::screw_path::ScrewPath;
@@ -55,8 +57,9 @@ type Kept = Option<DefaultSolver<Real>>;
 
 /// The program being reused for the whole grasp.
 enum Engine {
-    /// The screw path (geometry cached; `reload` per cycle).
-    Screw(Box<ScrewPath>),
+    /// The screw path (geometry cached; `reload` per cycle), and the dense
+    /// method's last optimum, the next cycle's warm start.
+    Screw(Box<ScrewPath>, Option<DenseSolution>),
     /// The contact-force program (quadratic objective).
     Primal(Layout),
     /// The wrench-space program (linear objectives), with screening.
@@ -146,13 +149,19 @@ impl ReusableAllocator {
         let settings = &self.settings;
         let scaling = Scaling::of(grasp, external);
         let first = match &mut self.engine {
-            Engine::Screw(path) => {
+            Engine::Screw(path, warm) => {
                 path.reload(grasp, external);
                 let path = &**path;
-                // The dense method first (no setup to keep); the kept
-                // clarabel solver where it does not converge.
-                path.solve_dense(grasp, external, settings)
-                    .or_else(|spent| {
+                // The dense method first, from the last cycle's optimum (no
+                // setup to keep); the kept clarabel solver where it does not
+                // converge.
+                match path.solve_dense(grasp, external, settings, warm.as_ref()) {
+                    Ok((run, found)) => {
+                        *warm = Some(found);
+                        Ok(run)
+                    }
+                    Err(spent) => {
+                        *warm = None;
                         let (b, q) = path.load_vectors(grasp, settings);
                         let judge = |o: &Outcome| path.judge(grasp, external, settings, o);
                         attempt(
@@ -169,7 +178,8 @@ impl ReusableAllocator {
                             run
                         })
                         .map_err(|more| more.saturating_add(spent))
-                    })
+                    }
+                }
             }
             Engine::Primal(layout) => {
                 let layout = &*layout;
@@ -258,7 +268,7 @@ impl ReusableAllocator {
                     &new.program(&grasp, &probe, &self.settings, &scaling),
                 )
             }
-            (Engine::Screw(new), Engine::Screw(_), Some(solver)) => {
+            (Engine::Screw(new, _), Engine::Screw(..), Some(solver)) => {
                 update_matrices(solver, &new.program(&grasp, &self.settings))
             }
             _ => false,
@@ -380,7 +390,7 @@ fn choose_engine(grasp: &Grasp, settings: &Settings) -> Result<(Engine, Path), I
     Ok(match settings.path {
         PathChoice::General => general(),
         PathChoice::Screw => match ScrewPath::new(grasp, &probe, settings) {
-            Ok(p) => (Engine::Screw(Box::new(p)), Path::Screw),
+            Ok(p) => (Engine::Screw(Box::new(p), None), Path::Screw),
             Err(reason) => {
                 return Err(InputError::new(
                     "path",
@@ -389,7 +399,7 @@ fn choose_engine(grasp: &Grasp, settings: &Settings) -> Result<(Engine, Path), I
             }
         },
         PathChoice::Auto => match ScrewPath::new(grasp, &probe, settings) {
-            Ok(p) => (Engine::Screw(Box::new(p)), Path::Screw),
+            Ok(p) => (Engine::Screw(Box::new(p), None), Path::Screw),
             Err(reason) => {
                 let (e, p) = general();
                 let path = if grasp.len() == 3 {

@@ -17,7 +17,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector};
 
-use super::dense_ipm::DenseProgram;
+use super::dense_ipm::{DenseProgram, DenseSolution};
 use super::model::{BOUND_CAP, Kind, Scaling, twist_from_multipliers};
 use super::polish::Local;
 use super::solve::{self, ConeProgram, Outcome, Run, Verdict};
@@ -333,30 +333,36 @@ impl ScrewPath {
     }
 
     /// The dense interior-point method on this program (see
-    /// [`super::dense_ipm`]): `Ok` with a verified optimum, else `Err` with
-    /// the iterations it spent, and clarabel takes over.
+    /// [`super::dense_ipm`]), from `warm` if given: `Ok` with a verified
+    /// optimum (and the method's solution, a warm start for the next
+    /// control cycle), else `Err` with the iterations it spent, and
+    /// clarabel takes over.
     pub(crate) fn solve_dense(
         &self,
         grasp: &Grasp,
         external: &Wrench,
         settings: &Settings,
-    ) -> Result<Run, u32> {
+        warm: Option<&DenseSolution>,
+    ) -> Result<(Run, DenseSolution), u32> {
         let Some(dense) = &self.dense else {
             return Err(0);
         };
         let (b, q) = self.load_vectors(grasp, settings);
-        let found = dense.solve(&b, &q)?;
+        let found = dense.solve(&b, &q, warm)?;
         let outcome = Outcome::Solved {
-            x: found.x,
-            z: found.z,
+            x: found.x.clone(),
+            z: found.z.clone(),
             almost: false,
         };
         match self.judge(grasp, external, settings, &outcome) {
-            verdict @ Verdict::Optimal { .. } => Ok(Run {
-                verdict,
-                iterations: found.iterations,
-                attempts: 1,
-            }),
+            verdict @ Verdict::Optimal { .. } => Ok((
+                Run {
+                    verdict,
+                    iterations: found.iterations,
+                    attempts: 1,
+                },
+                found,
+            )),
             _ => Err(found.iterations),
         }
     }
@@ -372,8 +378,8 @@ impl ScrewPath {
         settings: &Settings,
         strict: bool,
     ) -> Allocation {
-        let spent = match self.solve_dense(grasp, external, settings) {
-            Ok(run) => return run.into_allocation(settings.objective, Path::Screw),
+        let spent = match self.solve_dense(grasp, external, settings, None) {
+            Ok((run, _)) => return run.into_allocation(settings.objective, Path::Screw),
             Err(spent) => spent,
         };
         let program = self.program(grasp, settings);

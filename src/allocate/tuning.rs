@@ -30,7 +30,16 @@ pub struct RawSolve {
     pub objective: Option<Real>,
 }
 
-/// The settings of each formulation's first attempt, named, for reports:
+/// The dense interior-point method's feasibility tolerance (relative to
+/// the scaled data), for reports.
+pub const DENSE_FEAS_TOL: Real = super::dense_ipm::FEAS_TOL;
+/// The dense method's duality-gap tolerance (relative to the objective).
+pub const DENSE_GAP_TOL: Real = super::dense_ipm::GAP_TOL;
+/// The dense method's iteration limit.
+pub const DENSE_MAX_ITER: u32 = super::dense_ipm::MAX_ITER;
+
+/// The settings of each formulation's first clarabel attempt, named, for
+/// reports (on the screw path clarabel runs after the dense method):
 /// wrench space (linear objectives), contact-force space with the quadratic
 /// objective, and the screw path (linear, then quadratic objectives).
 pub fn first_attempt_settings(max_iter: u32) -> Vec<(&'static str, DefaultSettings<Real>)> {
@@ -45,11 +54,11 @@ pub fn first_attempt_settings(max_iter: u32) -> Vec<(&'static str, DefaultSettin
             fast_settings_for(Form::Contact, true, max_iter),
         ),
         (
-            "screw path (linear objectives)",
+            "screw path, after the dense method (linear objectives)",
             fast_settings_for(Form::Screw, false, max_iter),
         ),
         (
-            "screw path (min_force_norm)",
+            "screw path, after the dense method (min_force_norm)",
             fast_settings_for(Form::Screw, true, max_iter),
         ),
     ]

@@ -170,10 +170,21 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
                 vec!["cores".into(), m.cores.to_string()],
                 vec!["screwgrasp".into(), m.version.to_string()],
                 vec!["clarabel".into(), measure::CLARABEL_VERSION.into()],
-                vec!["timing".into(), format!("one warm-up solve, then the median of {} solves, each the whole allocation (setup, solve, polish, check)", args.repeat)],
+                vec![
+                    "timing".into(),
+                    format!(
+                        "one warm-up solve, then the median of {} solves, each the whole allocation (setup, solve, polish, check)",
+                        args.repeat
+                    ),
+                ],
             ],
         ),
-        Block::Paragraph("clarabel settings of each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off):".into()),
+        Block::Paragraph(format!(
+            "clarabel settings of each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off). The screw path first runs screwgrasp's dense interior-point method (feasibility {:.0e}, relative gap {:.0e}, at most {} iterations) and calls clarabel only where that does not converge, as on every infeasible problem:",
+            screwgrasp::allocate::tuning::DENSE_FEAS_TOL,
+            screwgrasp::allocate::tuning::DENSE_GAP_TOL,
+            screwgrasp::allocate::tuning::DENSE_MAX_ITER
+        )),
     ];
     blocks.push(Block::Table(
         [
