@@ -414,7 +414,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         bar.inc(1);
     }
     blocks.push(Block::Heading(1, "Repeated solves".into()));
-    blocks.push(Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (kept clarabel solvers, and contact screening from the second cycle) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()));
+    blocks.push(Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (for three contacts the screw path's dense method warm-started from the last cycle; for more, kept clarabel solvers and contact screening from the second cycle) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()));
     let labels: Vec<String> = reuse
         .iter()
         .map(|r| format!("{} contacts", r.contacts))
