@@ -156,6 +156,66 @@ fn three_contact_paths_agree() {
     );
 }
 
+/// A far-away upper bound (a row of the cone program with a huge right-hand
+/// side) changes nothing: the screw path's answer with every contact
+/// bounded at 1e8 times the load equals the unbounded one, for every
+/// objective, and both agree with the general path.
+#[test]
+fn far_away_bounds_do_not_loosen_the_screw_path() {
+    let mut compared = 0;
+    for seed in 0..400u64 {
+        let spec = RandomSpec {
+            contacts: 3,
+            shape: ShapeKind::ALL[seed as usize % 4],
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, 70_000 + seed).unwrap();
+        let load = p.external.resultant.norm();
+        let bounded: Vec<Contact> = p
+            .grasp
+            .contacts()
+            .iter()
+            .map(|c| Contact {
+                max_normal_force: Some(1e8 * load),
+                ..*c
+            })
+            .collect();
+        let bounded = Grasp::new(bounded).unwrap();
+        for objective in Objective::ALL {
+            let s = Settings::default().with_objective(objective);
+            let Ok(free) = allocate(&p.grasp, &p.external, &s.with_path(PathChoice::Screw)) else {
+                continue;
+            };
+            if free.status != Status::Optimal {
+                continue;
+            }
+            let capped = allocate(&bounded, &p.external, &s.with_path(PathChoice::Screw)).unwrap();
+            let general =
+                allocate(&bounded, &p.external, &s.with_path(PathChoice::General)).unwrap();
+            let (a, b, g) = (
+                free.objective_value.unwrap(),
+                capped.objective_value.unwrap(),
+                general.objective_value.unwrap(),
+            );
+            let tol = if objective == Objective::MinForceNorm {
+                2e-6
+            } else {
+                1e-7
+            };
+            assert!(
+                (a - b).abs() <= tol * a.abs(),
+                "seed {seed} {objective}: {a} vs {b}"
+            );
+            assert!(
+                (g - b).abs() <= tol * g.abs(),
+                "seed {seed} {objective}: {g} vs {b}"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 300, "{compared}");
+}
+
 #[test]
 fn auto_uses_the_screw_path_and_falls_back_where_it_must() {
     let tripod = |z: Real, mu: Real| {

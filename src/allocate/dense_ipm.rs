@@ -25,11 +25,14 @@
 //!   embedding and the certificates.
 //!
 //! Convergence is judged from the original data (`A`, `b`, `P`, `q`), not
-//! from the method's own bookkeeping: primal and dual residuals and the
-//! duality gap `sᵀz` below [`FEAS_TOL`] and [`GAP_TOL`] relative to the
-//! data. A point that passes is primal and dual feasible to that accuracy
-//! with that gap, so by weak duality its objective is within about that of
-//! the optimum; the screw
+//! from the method's own bookkeeping: the primal residual row by row
+//! against `1 + |b_k|`, the dual residual against `1 + ‖q‖∞`, below
+//! [`FEAS_TOL`], and both the complementarity `sᵀz` and the true duality
+//! gap (primal objective minus the dual one, `−½ xᵀPx − bᵀz`) below
+//! [`GAP_TOL`] relative to the objective, constant term included. A point
+//! that passes is primal and dual feasible to that accuracy with that gap,
+//! so by weak duality its objective is within about that of the optimum;
+//! the screw
 //! path then polishes and verifies the forces as it does clarabel's.
 
 // The kernels below index several slices of one length in step (the
@@ -208,6 +211,9 @@ impl DenseProgram {
         if start != m || degree == 0 {
             return None;
         }
+        if p.nzval.iter().chain(&a.nzval).any(|v| !v.is_finite()) {
+            return None;
+        }
         let upper = dense(p)?;
         let mut full = upper.clone();
         for c in 0..n {
@@ -232,14 +238,25 @@ impl DenseProgram {
     /// `warm`, an optimum of the same program under nearby data (the last
     /// control cycle's), is the starting point when given: its `x`, and its
     /// `s` and `z` moved into the interior by [`WARM_SHIFT`] times `e`.
+    ///
+    /// `offset` is the objective's constant term (the program's objective
+    /// is `½ xᵀ P x + qᵀ x + offset`): it does not move the optimum, but
+    /// the relative gap is measured against the whole objective.
     pub(crate) fn solve(
         &self,
         b: &[Real],
         q: &[Real],
+        offset: Real,
         warm: Option<&DenseSolution>,
     ) -> Result<DenseSolution, u32> {
         let mut spent = 0;
-        self.iterate(b, q, warm, &mut spent).ok_or(spent)
+        let found = self.iterate(b, q, offset, warm, &mut spent);
+        found
+            .map(|mut f| {
+                f.iterations = spent;
+                f
+            })
+            .ok_or(spent)
     }
 
     /// [`DenseProgram::solve`], counting iterations in `spent`.
@@ -247,11 +264,16 @@ impl DenseProgram {
         &self,
         b: &[Real],
         q: &[Real],
+        offset: Real,
         warm: Option<&DenseSolution>,
         spent: &mut u32,
     ) -> Option<DenseSolution> {
         let (m, n) = (self.m, self.n);
-        if b.len() != m || q.len() != n || b.iter().chain(q).any(|v| !v.is_finite()) {
+        if b.len() != m
+            || q.len() != n
+            || !offset.is_finite()
+            || b.iter().chain(q).any(|v| !v.is_finite())
+        {
             return None;
         }
         let (mut x, mut s, mut z) = match warm {
@@ -263,7 +285,10 @@ impl DenseProgram {
             }
             _ => self.start(b, q)?,
         };
-        let b_scale = 1.0 + amax(b);
+        // The dual residual is judged against the objective's gradient;
+        // each primal row against its own right-hand side, so that a
+        // far-away bound (up to the bound cap) does not loosen the cone
+        // rows.
         let q_scale = 1.0 + amax(q);
         let mut rp = vec![0.0; m];
         let mut rd = vec![0.0; n];
@@ -286,7 +311,7 @@ impl DenseProgram {
         // The last iterate that met clarabel's own tolerances on the screw
         // path (1e-8), taken when the strict ones cannot be reached.
         let mut acceptable = None;
-        for it in 0..MAX_ITER {
+        for it in 0..=MAX_ITER {
             *spent = it;
             // r_p = A x + s − b, r_d = P x + q + Aᵀ z.
             self.mul_a(&x, &mut rp);
@@ -298,13 +323,23 @@ impl DenseProgram {
             for k in 0..n {
                 rd[k] += px[k] + q[k];
             }
+            // The complementarity sᵀz and the true duality gap between the
+            // primal objective and the dual one, −½ xᵀPx − bᵀz (they differ
+            // by xᵀr_d − zᵀr_p, which large iterates can make large).
             let gap = dot(&s, &z);
-            let objective = 0.5 * dot(&x, &px) + dot(q, &x);
-            if !(gap.is_finite() && objective.is_finite()) {
+            let primal = 0.5 * dot(&x, &px) + dot(q, &x) + offset;
+            let dual = -0.5 * dot(&x, &px) - dot(b, &z) + offset;
+            let primal_res = rp
+                .iter()
+                .zip(b)
+                .map(|(r, b)| r.abs() / (1.0 + b.abs()))
+                .fold(0.0, Real::max);
+            let feasibility = primal_res.max(amax(&rd) / q_scale);
+            let size = 1.0 + primal.abs().min(dual.abs());
+            let relative_gap = gap.max((primal - dual).abs()) / size;
+            if !(feasibility.is_finite() && relative_gap.is_finite()) {
                 return acceptable;
             }
-            let feasibility = (amax(&rp) / b_scale).max(amax(&rd) / q_scale);
-            let relative_gap = gap / (1.0 + objective.abs());
             let here = || DenseSolution {
                 x: x.clone(),
                 s: s.clone(),
@@ -317,11 +352,13 @@ impl DenseProgram {
             if feasibility <= LOOSE_TOL && relative_gap <= LOOSE_TOL {
                 acceptable = Some(here());
             }
-            // Giving up early: iterates running off to infinity (the mark
-            // of an infeasible program, whose certificate is clarabel's
-            // job), or residuals growing again after they were small (the
-            // normal equations have run out of accuracy).
-            if amax(&x).max(amax(&z)) > DIVERGED
+            // Giving up: the iteration limit; iterates running off to
+            // infinity (the mark of an infeasible program, whose
+            // certificate is clarabel's job); or residuals growing again
+            // after they were small (the normal equations have run out of
+            // accuracy).
+            if it == MAX_ITER
+                || amax(&x).max(amax(&z)) > DIVERGED
                 || (feasibility > FEAS_TOL && best < 1e-6 && feasibility > 1e3 * best)
             {
                 return acceptable;
@@ -410,7 +447,7 @@ impl DenseProgram {
     }
 
     /// `u` moved into the cone's interior: `u + (1 − least) e` when its
-    /// smallest eigenvalue `least` is not positive.
+    /// smallest eigenvalue `least` is not clearly positive.
     fn shift_into_interior(&self, u: &mut [Real]) {
         let least = self
             .blocks
@@ -424,7 +461,9 @@ impl DenseProgram {
                 }
             })
             .fold(Real::INFINITY, Real::min);
-        if least <= 0.0 {
+        // Barely inside counts as outside (CVXOPT's rule): a start on the
+        // boundary makes W ill-conditioned from the first step.
+        if least <= 1e-8 * (1.0 + amax(u)) {
             self.add_identity(u, 1.0 - least);
         }
     }
@@ -721,8 +760,15 @@ fn norm(a: &[Real]) -> Real {
     dot(a, a).sqrt()
 }
 
+/// `‖a‖∞`, NaN if any entry is NaN.
 fn amax(a: &[Real]) -> Real {
-    a.iter().fold(0.0, |m, v| m.max(v.abs()))
+    a.iter().fold(0.0, |m: Real, v| {
+        if v.is_nan() || m.is_nan() {
+            Real::NAN
+        } else {
+            m.max(v.abs())
+        }
+    })
 }
 
 /// `y += α x`.
@@ -777,7 +823,9 @@ fn cholesky_solve(l: &[Real], n: usize, b: &mut [Real]) {
 
 /// `u₀² − ‖u₁‖²`.
 fn soc_det(u: &[Real]) -> Real {
-    u[0] * u[0] - dot(&u[1..], &u[1..])
+    // (u₀ − ‖u₁‖)(u₀ + ‖u₁‖): no cancellation near the boundary.
+    let r = norm(&u[1..]);
+    (u[0] - r) * (u[0] + r)
 }
 
 /// The smallest positive root of `a α² + b α + c` with `c > 0` (infinity
@@ -920,7 +968,7 @@ mod tests {
                 SupportedConeT::NonnegativeConeT(1),
             ];
             let dense = DenseProgram::new(&p, &a, &cones).unwrap();
-            let ours = dense.solve(&b, &q, None).unwrap();
+            let ours = dense.solve(&b, &q, 0.0, None).unwrap();
             let program = ConeProgram {
                 form: Form::Screw,
                 p,
@@ -951,6 +999,6 @@ mod tests {
             &[SupportedConeT::NonnegativeConeT(2)],
         )
         .unwrap();
-        assert!(dense.solve(&[-1.0, 0.0], &[1.0], None).is_err());
+        assert!(dense.solve(&[-1.0, 0.0], &[1.0], 0.0, None).is_err());
     }
 }

@@ -174,7 +174,7 @@ impl ReusableAllocator {
                         )
                         .map(|mut run| {
                             run.iterations = run.iterations.saturating_add(spent);
-                            run.attempts = run.attempts.saturating_add(1);
+                            run.attempts = run.attempts.saturating_add(u32::from(path.has_dense()));
                             run
                         })
                         .map_err(|more| more.saturating_add(spent))

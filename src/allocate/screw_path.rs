@@ -332,6 +332,11 @@ impl ScrewPath {
         }
     }
 
+    /// Whether the dense interior-point method applies to this program.
+    pub(crate) fn has_dense(&self) -> bool {
+        self.dense.is_some()
+    }
+
     /// The dense interior-point method on this program (see
     /// [`super::dense_ipm`]), from `warm` if given: `Ok` with a verified
     /// optimum (and the method's solution, a warm start for the next
@@ -348,7 +353,13 @@ impl ScrewPath {
             return Err(0);
         };
         let (b, q) = self.load_vectors(grasp, settings);
-        let found = dense.solve(&b, &q, warm)?;
+        // The quadratic objective's constant term, Σ ‖t0_i‖² (the squared
+        // tangential forces at zero normal force).
+        let offset = match settings.objective {
+            Objective::MinForceNorm => self.t0.iter().map(|t| t.norm_squared()).sum(),
+            _ => 0.0,
+        };
+        let found = dense.solve(&b, &q, offset, warm)?;
         let outcome = Outcome::Solved {
             x: found.x.clone(),
             z: found.z.clone(),
