@@ -552,31 +552,7 @@ fn millimetres_and_kilonewtons_solve_to_the_same_relative_accuracy() {
         let p = random_problem(&spec, seed + 1200).unwrap();
         // (length factor, force factor): mm and mN; m and kN; km and MN.
         for (lf, ff) in [(1e3, 1e3), (1.0, 1e-3), (1e-3, 1e6), (1e3, 1e-3)] {
-            let scaled = Grasp::new(
-                p.grasp
-                    .contacts()
-                    .iter()
-                    .map(|c| {
-                        let mut c = *c;
-                        c.position *= lf;
-                        if let screwgrasp::ContactModel::Soft {
-                            friction,
-                            torsional_friction,
-                        } = c.model
-                        {
-                            c.model = screwgrasp::ContactModel::Soft {
-                                friction,
-                                torsional_friction: torsional_friction * lf,
-                            };
-                        }
-                        c.min_normal_force *= ff;
-                        c.max_normal_force = c.max_normal_force.map(|m| m * ff);
-                        c
-                    })
-                    .collect(),
-            )
-            .unwrap();
-            let w = Screw::wrench(p.external.resultant * ff, p.external.moment * ff * lf);
+            let (scaled, w) = rescale(&p.grasp, &p.external, lf, ff);
             for objective in Objective::ALL {
                 let s = Settings::default().with_objective(objective);
                 let a = allocate(&p.grasp, &p.external, &s).unwrap();

@@ -16,7 +16,7 @@ use common::*;
 use proptest::prelude::*;
 use screwgrasp::allocate::{Objective, Settings, Status, allocate};
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Contact, ContactModel, Grasp, Real, Screw, Vector3};
+use screwgrasp::{Contact, Grasp, Real, Screw, Vector3};
 
 fn cases() -> u32 {
     std::env::var("PROPTEST_CASES")
@@ -50,34 +50,13 @@ fn scaled_problem(
         ..RandomSpec::default()
     };
     let p = random_problem(&spec, seed).unwrap();
-    let (lf, ff) = (10f64.powf(l), 10f64.powf(f));
-    let contacts = p
-        .grasp
-        .contacts()
-        .iter()
-        .map(|c| {
-            let mut c = *c;
-            c.position *= lf / 0.05; // the generator's 5 cm, now 10^l m
-            if let ContactModel::Soft {
-                friction,
-                torsional_friction,
-            } = c.model
-            {
-                c.model = ContactModel::Soft {
-                    friction,
-                    torsional_friction: torsional_friction * lf / 0.05,
-                };
-            }
-            c.min_normal_force *= ff / 10.0;
-            c.max_normal_force = c.max_normal_force.map(|m| m * ff / 10.0);
-            c
-        })
-        .collect();
-    let w = Screw::wrench(
-        p.external.resultant * ff / 10.0,
-        p.external.moment * (ff / 10.0) * (lf / 0.05),
-    );
-    (Grasp::new(contacts).unwrap(), w)
+    // The generator's 5 cm and 10 N, now 10^l m and 10^f N.
+    rescale(
+        &p.grasp,
+        &p.external,
+        10f64.powf(l) / 0.05,
+        10f64.powf(f) / 10.0,
+    )
 }
 
 /// The verdict of one solve, checked independently; the status.

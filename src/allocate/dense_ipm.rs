@@ -4,7 +4,7 @@
 //! The screw path leaves so few variables that clarabel's time goes almost
 //! entirely into its per-solve and per-iteration overhead (setup, sparse
 //! factorisation, timers); `../shared/clarabel-notes.md` measured a
-//! hand-written method on the same 3 variables at about a quarter of
+//! hand-written method on the same 3 variables at about a fifth of
 //! clarabel's time. This is that method, kept deliberately narrow:
 //!
 //! - the program is clarabel's form, minimise `½ xᵀ P x + qᵀ x` subject to

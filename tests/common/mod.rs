@@ -261,3 +261,32 @@ pub fn certificate_holds(grasp: &Grasp, w: &Screw, margin: Real, twist: &Screw) 
     }
     total > 1e-9 * size
 }
+
+/// The same problem in other units: lengths (positions, torsional friction)
+/// times `lf`, forces (bounds, the load) times `ff`, torques times both.
+/// The optimal forces scale by `ff`; statuses do not change.
+pub fn rescale(grasp: &Grasp, w: &Screw, lf: Real, ff: Real) -> (Grasp, Screw) {
+    let contacts = grasp
+        .contacts()
+        .iter()
+        .map(|c| {
+            let mut c = *c;
+            c.position *= lf;
+            if let ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } = c.model
+            {
+                c.model = ContactModel::Soft {
+                    friction,
+                    torsional_friction: torsional_friction * lf,
+                };
+            }
+            c.min_normal_force *= ff;
+            c.max_normal_force = c.max_normal_force.map(|m| m * ff);
+            c
+        })
+        .collect();
+    let scaled = Grasp::new(contacts).expect("a rescaled grasp is valid");
+    (scaled, Screw::wrench(w.resultant * ff, w.moment * ff * lf))
+}
