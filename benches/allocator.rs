@@ -1,6 +1,6 @@
 //! The allocator's speed, each path beside the plain-clarabel baseline
 //! (the full formulation with clarabel's default settings, verbose off;
-//! see `screwgrasp::allocate::solve_baseline`), all in one run.
+//! see `screwgrasp::allocate::bench_support::solve_baseline`), all in one run.
 //!
 //! - `scaling/{general,baseline}/N`: N = 3 … 64 point contacts.
 //! - `three_contact/{screw,general,baseline}`.
@@ -12,16 +12,15 @@
 //! `python3 benches/medians.py` prints the medians and ratios afterwards.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use screwgrasp::allocate::{
-    PathChoice, ReusableAllocator, Settings, Status, allocate, solve_baseline,
-};
+use screwgrasp::allocate::bench_support::solve_baseline;
+use screwgrasp::allocate::{PathChoice, ReusableAllocator, Settings, Task, allocate};
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Grasp, Screw, Vector3};
+use screwgrasp::{Grasp, Vector3, Wrench};
 use std::hint::black_box;
 use std::time::Duration;
 
 /// 16 feasible problems with `n` point contacts (both paths optimal).
-fn problems(n: usize) -> Vec<(Grasp, Screw)> {
+fn problems(n: usize) -> Vec<(Grasp, Wrench)> {
     let spec = RandomSpec {
         contacts: n,
         shape: ShapeKind::Sphere,
@@ -35,8 +34,8 @@ fn problems(n: usize) -> Vec<(Grasp, Screw)> {
         seed += 1;
         let p = random_problem(&spec, seed).unwrap();
         let ok = |path| {
-            allocate(&p.grasp, &p.external, &Settings::default().with_path(path))
-                .is_ok_and(|a| a.status == Status::Optimal)
+            let s = Settings::default().with_path(path);
+            allocate(&p.grasp, &p.external, &Task::default(), &s).is_ok_and(|a| a.is_optimal())
         };
         let screw_ok = n != 3 || ok(PathChoice::Screw);
         if ok(PathChoice::General) && screw_ok {
@@ -58,11 +57,12 @@ fn scaling(c: &mut Criterion) {
     for n in [3usize, 4, 8, 16, 32, 64] {
         let ps = problems(n);
         let general = Settings::default().with_path(PathChoice::General);
+        let task = Task::default();
         let mut i = 0;
         g.bench_with_input(BenchmarkId::new("scaling/general", n), &ps, |b, ps| {
             b.iter(|| {
                 i = (i + 1) % ps.len();
-                black_box(allocate(&ps[i].0, &ps[i].1, &general))
+                black_box(allocate(&ps[i].0, &ps[i].1, &task, &general))
             })
         });
         g.bench_with_input(BenchmarkId::new("scaling/baseline", n), &ps, |b, ps| {
@@ -87,7 +87,7 @@ fn three_contact(c: &mut Criterion) {
         g.bench_function(format!("three_contact/{name}"), |b| {
             b.iter(|| {
                 i = (i + 1) % ps.len();
-                black_box(allocate(&ps[i].0, &ps[i].1, &s))
+                black_box(allocate(&ps[i].0, &ps[i].1, &Task::default(), &s))
             })
         });
     }
@@ -105,13 +105,13 @@ fn reusable(c: &mut Criterion) {
     for n in [3usize, 8, 32] {
         let ps = problems(n);
         // A cycle of loads around each problem's: the control loop's input.
-        let loads: Vec<Vec<Screw>> = ps
+        let loads: Vec<Vec<Wrench>> = ps
             .iter()
             .map(|(_, w)| {
                 (0..8)
                     .map(|k| {
                         let a = k as f64 * 0.7;
-                        *w + Screw::wrench(
+                        *w + Wrench::new(
                             Vector3::new(a.cos(), a.sin(), 0.0) * 0.5,
                             Vector3::zeros(),
                         )
@@ -119,10 +119,10 @@ fn reusable(c: &mut Criterion) {
                     .collect()
             })
             .collect();
-        let settings = Settings::default();
+        let (task, settings) = (Task::default(), Settings::default());
         let mut reusers: Vec<ReusableAllocator> = ps
             .iter()
-            .filter_map(|(grasp, _)| ReusableAllocator::new(grasp.clone(), settings).ok())
+            .filter_map(|(grasp, _)| ReusableAllocator::new(grasp.clone(), task, settings).ok())
             .collect();
         let (mut i, mut k) = (0, 0);
         g.bench_function(BenchmarkId::new("reusable/reusable", n), |b| {
@@ -136,7 +136,7 @@ fn reusable(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % ps.len();
                 k = (k + 1) % 8;
-                black_box(allocate(&ps[i].0, &loads[i][k], &settings))
+                black_box(allocate(&ps[i].0, &loads[i][k], &task, &settings))
             })
         });
         g.bench_function(BenchmarkId::new("reusable/baseline", n), |b| {
@@ -163,9 +163,9 @@ fn large(c: &mut Criterion) {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, 77).unwrap();
-        let s = Settings::default();
+        let (t, s) = (Task::default(), Settings::default());
         g.bench_function(BenchmarkId::new("large", n), |b| {
-            b.iter(|| black_box(allocate(&p.grasp, &p.external, &s)))
+            b.iter(|| black_box(allocate(&p.grasp, &p.external, &t, &s)))
         });
     }
     g.finish();

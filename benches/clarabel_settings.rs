@@ -6,15 +6,15 @@
 //! millinewtons to kilometres and meganewtons, plus near-singular ones
 //! (nearly planar tripods, μ from 0.01 to 5 side by side).
 
-use clarabel::solver::{DefaultSettings, SolverStatus};
+use clarabel::solver::DefaultSettings;
 use criterion::{Criterion, criterion_group, criterion_main};
-use screwgrasp::allocate::tuning::{chosen_settings, raw_general_solve};
-use screwgrasp::allocate::{Objective, Settings};
-use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Contact, ContactModel, Grasp, Real, Screw, Vector3};
+use screwgrasp::allocate::bench_support::{chosen_settings, raw_general_solve};
+use screwgrasp::allocate::{Objective, Task};
+use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem, rescale};
+use screwgrasp::{Contact, Grasp, Real, Vector3, Wrench};
 use std::hint::black_box;
 
-fn problems() -> Vec<(Grasp, Screw, Settings)> {
+fn problems() -> Vec<(Grasp, Wrench, Task)> {
     let mut out = Vec::new();
     let mut seed = 0;
     for &n in &[3usize, 4, 8, 16, 32, 64] {
@@ -33,32 +33,8 @@ fn problems() -> Vec<(Grasp, Screw, Settings)> {
                 // Units: one in three in mm and mN, one in three in km and MN.
                 let (lf, ff): (Real, Real) =
                     [(1.0, 1.0), (1e3, 1e3), (1e-3, 1e6)][seed as usize % 3];
-                let grasp = Grasp::new(
-                    p.grasp
-                        .contacts()
-                        .iter()
-                        .map(|c| {
-                            let mut c = *c;
-                            c.position *= lf;
-                            if let ContactModel::Soft {
-                                friction,
-                                torsional_friction,
-                            } = c.model
-                            {
-                                c.model = ContactModel::Soft {
-                                    friction,
-                                    torsional_friction: torsional_friction * lf,
-                                };
-                            }
-                            c.min_normal_force *= ff;
-                            c.max_normal_force = c.max_normal_force.map(|m| m * ff);
-                            c
-                        })
-                        .collect(),
-                )
-                .unwrap();
-                let w = Screw::wrench(p.external.resultant * ff, p.external.moment * ff * lf);
-                out.push((grasp, w, Settings::default().with_objective(objective)));
+                let (grasp, w) = rescale(&p.grasp, &p.external, lf, ff).unwrap();
+                out.push((grasp, w, Task::new(objective)));
             }
         }
     }
@@ -73,8 +49,8 @@ fn problems() -> Vec<(Grasp, Screw, Settings)> {
             .collect();
         out.push((
             Grasp::new(contacts).unwrap(),
-            Screw::wrench(Vector3::new(0.1, 0.0, -9.81), Vector3::zeros()),
-            Settings::default(),
+            Wrench::new(Vector3::new(0.1, 0.0, -9.81), Vector3::zeros()),
+            Task::default(),
         ));
     }
     out
@@ -172,7 +148,7 @@ fn bench(c: &mut Criterion) {
         for ((g, w, st), reference) in problems.iter().zip(&reference) {
             let r = raw_general_solve(g, w, st, s.clone());
             iters += r.iterations;
-            if r.status == SolverStatus::Solved {
+            if r.solved {
                 solved += 1;
                 raw.push(r.raw_violation);
                 polished = polished.max(r.polished_violation);
@@ -195,7 +171,7 @@ fn bench(c: &mut Criterion) {
         );
     }
     // The first-attempt settings the allocator uses, for the record.
-    let chosen = chosen_settings(&problems[0].0, &problems[0].1, &Settings::default());
+    let chosen = chosen_settings(Objective::MinNormalSum, 100);
     println!(
         "chosen: refinement {}, static reg {}, tol_feas {:e}, tol_gap {:e}\n",
         chosen.iterative_refinement_enable,

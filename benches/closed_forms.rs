@@ -5,7 +5,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use screwgrasp::closed_form::{FrictionBasis, analytic_allocation, expand_wrench};
-use screwgrasp::{Contact, Screw, UnitVector3, Vector3};
+use screwgrasp::{Contact, Screw, UnitVector3, Vector3, Wrench};
 use std::hint::black_box;
 
 fn v(r: &mut ChaCha8Rng, s: f64) -> Vector3 {
@@ -32,10 +32,11 @@ fn configs() -> Vec<([Vector3; 3], [UnitVector3; 3])> {
 
 fn bench(c: &mut Criterion) {
     let cfg = configs();
-    let w = Screw::wrench(
+    let w = Screw::new(
         Vector3::new(0.3, -0.2, -9.81),
         Vector3::new(0.01, 0.02, 0.0),
     );
+    let load = Wrench::from(w);
     let lines: Vec<[Screw; 3]> = cfg
         .iter()
         .map(|(p, n)| [0, 1, 2].map(|i| Screw::line(p[i], n[i])))
@@ -78,7 +79,7 @@ fn bench(c: &mut Criterion) {
             i = (i + 1) % contacts.len();
             black_box(analytic_allocation(
                 black_box(&contacts[i]),
-                black_box(&w),
+                black_box(&load),
                 0.0,
             ))
         })

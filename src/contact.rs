@@ -12,9 +12,10 @@
 //! with `s` the friction margin; a zero `μ` (or `γ`) forbids the
 //! tangential force (or the torsion) instead of dividing by zero.
 
-use crate::error::InputError;
+use crate::error::{InputError, InputErrorKind, check_magnitude3, check_nonnegative};
 use crate::math::{Real, UnitVector3, Vector3, is_finite3};
-use crate::screw::{Screw, Wrench};
+use crate::screw::Screw;
+use crate::spatial::Wrench;
 
 /// How a contact can push.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +65,15 @@ impl ContactModel {
         }
     }
 
+    /// The limits in use under the friction margin `s`:
+    /// `(μ', γ') = ((1 − s) μ, (1 − s) γ)` (dimensionless, m). The one
+    /// place the margin is applied: every formulation, the checks and the
+    /// metrics take their cones from here.
+    pub fn limits(&self, friction_margin: Real) -> (Real, Real) {
+        let keep = 1.0 - friction_margin;
+        (keep * self.friction(), keep * self.torsional_friction())
+    }
+
     /// How much of the friction limit the force uses:
     /// `sqrt(‖t‖²/μ² + τ²/γ²) / ((1 − s) n)` (for a point contact
     /// `‖t‖ / ((1 − s) μ n)`), 0 when there is no tangential force nor torsion.
@@ -78,7 +88,7 @@ impl ContactModel {
         torsion: Real,
         friction_margin: Real,
     ) -> Option<Real> {
-        let (mu, gamma) = (self.friction(), self.torsional_friction());
+        let (mu, gamma) = self.limits(friction_margin);
         let part = |load: Real, coef: Real| -> Option<Real> {
             if load == 0.0 {
                 Some(0.0)
@@ -94,7 +104,7 @@ impl ContactModel {
         if demand == 0.0 {
             Some(0.0)
         } else if normal_force > 0.0 {
-            Some(demand / ((1.0 - friction_margin) * normal_force))
+            Some(demand / normal_force)
         } else {
             None
         }
@@ -121,10 +131,13 @@ pub struct Contact {
 }
 
 fn unit_normal(normal: Vector3) -> Result<UnitVector3, InputError> {
-    if !is_finite3(&normal) {
-        return Err(InputError::new("normal", "must be three finite numbers"));
+    if let Some(i) = normal.iter().position(|c| !c.is_finite()) {
+        return Err(InputError::new(
+            format!("normal[{i}]"),
+            InputErrorKind::NotFinite { value: normal[i] },
+        ));
     }
-    crate::math::unit(&normal).ok_or_else(|| InputError::new("normal", "must be non-zero"))
+    crate::math::unit(&normal).ok_or_else(|| InputError::new("normal", InputErrorKind::ZeroVector))
 }
 
 impl Contact {
@@ -192,44 +205,33 @@ impl Contact {
 
     /// Checks every field; errors name the field (`normal`, `friction`, ...).
     pub fn validate(&self) -> Result<(), InputError> {
-        if !crate::math::in_range3(&self.position) {
-            return Err(InputError::new("position", crate::math::RANGE3));
-        }
+        check_magnitude3("position", &self.position)?;
         let n = self.normal.into_inner();
         if !is_finite3(&n) || (n.norm() - 1.0).abs() > 1e-12 {
-            return Err(InputError::new("normal", "must be a finite unit vector"));
+            return Err(InputError::new("normal", InputErrorKind::NotUnit));
         }
-        let coef = |field: &str, v: Real| {
-            if v >= 0.0 && crate::math::in_range(v) {
-                Ok(())
-            } else {
-                Err(InputError::new(
-                    field,
-                    format!("must be 0 or a number from 1e-100 to 1e100, got {v}"),
-                ))
-            }
-        };
         match self.model {
             ContactModel::Frictionless => {}
-            ContactModel::Point { friction } => coef("friction", friction)?,
+            ContactModel::Point { friction } => check_nonnegative("friction", friction)?,
             ContactModel::Soft {
                 friction,
                 torsional_friction,
             } => {
-                coef("friction", friction)?;
-                coef("torsional_friction", torsional_friction)?;
+                check_nonnegative("friction", friction)?;
+                check_nonnegative("torsional_friction", torsional_friction)?;
             }
         }
-        coef("min_normal_force", self.min_normal_force)?;
+        check_nonnegative("min_normal_force", self.min_normal_force)?;
         if let Some(max) = self.max_normal_force {
-            coef("max_normal_force", max)?;
+            check_nonnegative("max_normal_force", max)?;
             if max < self.min_normal_force {
                 return Err(InputError::new(
                     "max_normal_force",
-                    format!(
-                        "must be >= min_normal_force ({}), got {max}",
-                        self.min_normal_force
-                    ),
+                    InputErrorKind::BelowOther {
+                        value: max,
+                        other: "min_normal_force",
+                        bound: self.min_normal_force,
+                    },
                 ));
             }
         }
@@ -247,7 +249,7 @@ impl Contact {
     pub fn wrench(&self, normal_force: Real, tangential: &Vector3, torsion: Real) -> Wrench {
         let nu = self.normal.into_inner();
         let f = nu * normal_force + tangential;
-        Screw::force_at(f, self.position) + Screw::couple(nu * torsion)
+        Wrench::force_at(f, self.position) + Wrench::couple(nu * torsion)
     }
 
     /// An orthonormal tangent basis `(e1, e2)` with `e1 × e2 = ν`; see
@@ -358,25 +360,16 @@ mod tests {
             Contact::point(Vector3::new(1e-308, 0.0, 0.0), Vector3::z(), 0.5)
                 .unwrap_err()
                 .field,
-            "position"
+            "position[0]"
         );
         assert!(Contact::point(Vector3::new(1e-100, 0.0, 1e100), Vector3::z(), 0.0).is_ok());
-        let tiny = crate::Screw::new(Vector3::new(0.0, 0.0, -1.1e-308), Vector3::zeros());
+        let tiny = crate::Wrench::new(Vector3::new(0.0, 0.0, -1.1e-308), Vector3::zeros());
         assert_eq!(
-            crate::allocate::validate_wrench(&tiny).unwrap_err().field,
-            "external_wrench.force"
+            tiny.validate().unwrap_err().within("external_wrench").field,
+            "external_wrench.force[2]"
         );
-        let tiny = crate::Screw::new(Vector3::zeros(), Vector3::new(0.0, 1e-101, 0.0));
-        assert_eq!(
-            crate::allocate::validate_wrench(&tiny).unwrap_err().field,
-            "external_wrench.torque"
-        );
-        assert!(
-            crate::allocate::validate_wrench(&crate::Screw::new(
-                Vector3::zeros(),
-                Vector3::zeros()
-            ))
-            .is_ok()
-        );
+        let tiny = crate::Wrench::new(Vector3::zeros(), Vector3::new(0.0, 1e-101, 0.0));
+        assert_eq!(tiny.validate().unwrap_err().field, "torque[1]");
+        assert!(crate::Wrench::ZERO.validate().is_ok());
     }
 }

@@ -64,7 +64,7 @@ impl Dual {
         Dual { re, du: 0.0 }
     }
 
-    /// `(a + ε b) / (c + ε d) = a/c + ε (b c − a d)/c²` (NOTES.md), defined
+    /// `(a + ε b) / (c + ε d) = a/c + ε (b c − a d)/c²` (§2), defined
     /// only when `c ≠ 0`.
     ///
     /// Returns [`DualDivisionError::ZeroRealPart`] when the divisor's real

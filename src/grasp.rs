@@ -1,13 +1,13 @@
 //! The grasp: a validated, fixed description of the contacts on one object.
 //!
-//! Implements: validation ([`Grasp::new`]), the grasp matrix
-//! ([`Grasp::grasp_matrix`], with `faer`), its singular values and rank, and
-//! the geometric scales used to normalise the cone programs.
+//! Implements: validation ([`Grasp::new`]), the contacts' centroid and
+//! spread (the geometry behind [`crate::scaled`]'s scales), and the net
+//! wrench of given contact forces.
 
 use crate::contact::{Contact, ContactModel};
-use crate::error::InputError;
+use crate::error::{InputError, InputErrorKind};
 use crate::math::{Real, Vector3};
-use crate::screw::Wrench;
+use crate::spatial::Wrench;
 
 /// The largest number of contacts a grasp may have. The cone program's size
 /// and memory grow linearly in the number of contacts (measured: about
@@ -22,46 +22,20 @@ pub struct Grasp {
     contacts: Vec<Contact>,
 }
 
-/// The grasp matrix of a grasp, normalised, with its singular values.
-#[derive(Clone, Debug)]
-pub struct GraspMatrix {
-    /// The 6 × k matrix: one column per unit contact wrench direction
-    /// (normal, two tangents where μ > 0, a couple about the normal where
-    /// soft with γ > 0), force rows first, torque rows about the contacts'
-    /// centroid divided by the length scale, so that its entries are
-    /// dimensionless and its singular values do not depend on units.
-    pub matrix: faer::Mat<Real>,
-    /// Its singular values, largest first (six, or fewer if k < 6).
-    pub singular_values: Vec<Real>,
-    /// The numerical rank: singular values above `1e-9 σ_max`.
-    pub rank: usize,
-    /// The centroid of the contact points (m), the torque reference.
-    pub center: Vector3,
-    /// The length scale (m): the largest distance of a contact from the
-    /// centroid (1 when all contacts coincide).
-    pub length: Real,
-}
-
-/// Relative threshold on singular values for the numerical rank.
-pub const RANK_RTOL: Real = 1e-9;
-
 impl Grasp {
     /// A grasp of `contacts`, each validated; errors name the field as
     /// `contacts[i].field`. At least one and at most [`MAX_CONTACTS`].
     pub fn new(contacts: Vec<Contact>) -> Result<Grasp, InputError> {
         if contacts.is_empty() {
-            return Err(InputError::new(
-                "contacts",
-                "at least one contact is needed",
-            ));
+            return Err(InputError::new("contacts", InputErrorKind::Empty));
         }
         if contacts.len() > MAX_CONTACTS {
             return Err(InputError::new(
                 "contacts",
-                format!(
-                    "{} contacts exceed the limit of {MAX_CONTACTS}",
-                    contacts.len()
-                ),
+                InputErrorKind::TooMany {
+                    count: contacts.len(),
+                    limit: MAX_CONTACTS,
+                },
             ));
         }
         for (i, c) in contacts.iter().enumerate() {
@@ -109,28 +83,19 @@ impl Grasp {
         Grasp { contacts }
     }
 
+    /// The centroid of the contact points (m, object frame).
+    pub fn centroid(&self) -> Vector3 {
+        self.contacts.iter().map(|c| c.position).sum::<Vector3>() / self.contacts.len() as Real
+    }
+
     /// The contacts' spread: the largest distance of a contact from their
     /// centroid (m), 0 when they all coincide.
     pub fn spread(&self) -> Real {
-        let n = self.contacts.len() as Real;
-        let center = self.contacts.iter().map(|c| c.position).sum::<Vector3>() / n;
+        let center = self.centroid();
         self.contacts
             .iter()
             .map(|c| (c.position - center).norm())
             .fold(0.0, Real::max)
-    }
-
-    /// The centroid of the contact points (m) and the length scale: the
-    /// largest distance of a contact from it (m), or 1 if they coincide.
-    pub fn center_and_length(&self) -> (Vector3, Real) {
-        let n = self.contacts.len() as Real;
-        let center = self.contacts.iter().map(|c| c.position).sum::<Vector3>() / n;
-        let length = self
-            .contacts
-            .iter()
-            .map(|c| (c.position - center).norm())
-            .fold(0.0, Real::max);
-        (center, if length > 0.0 { length } else { 1.0 })
     }
 
     /// The sum of the contact wrenches `Σ w_i` (N, N·m about the origin) for
@@ -148,47 +113,5 @@ impl Grasp {
             .zip(torsions)
             .map(|(((c, n), t), tau)| c.wrench(*n, t, *tau))
             .sum()
-    }
-
-    /// The grasp matrix (normalised as [`GraspMatrix::matrix`] says), its
-    /// singular values and rank, computed with `faer`.
-    ///
-    /// Columns use the model's friction as given (a contact with μ = 0
-    /// contributes only its normal column).
-    pub fn grasp_matrix(&self) -> GraspMatrix {
-        let (center, length) = self.center_and_length();
-        let mut cols: Vec<[Real; 6]> = Vec::with_capacity(4 * self.contacts.len());
-        for c in &self.contacts {
-            let r = (c.position - center) / length;
-            let nu = c.normal.into_inner();
-            let (e1, e2) = c.tangent_basis();
-            let mut push = |f: Vector3, m: Vector3| {
-                cols.push([f.x, f.y, f.z, m.x, m.y, m.z]);
-            };
-            push(nu, r.cross(&nu));
-            if c.model.friction() > 0.0 {
-                push(e1, r.cross(&e1));
-                push(e2, r.cross(&e2));
-            }
-            if c.model.torsional_friction() > 0.0 {
-                // A couple of L about the normal: unit in the scaled torque rows.
-                push(Vector3::zeros(), nu);
-            }
-        }
-        let matrix = faer::Mat::from_fn(6, cols.len(), |i, j| cols[j][i]);
-        let mut singular_values = matrix.singular_values().unwrap_or_default();
-        singular_values.sort_by(|a, b| b.total_cmp(a));
-        let top = singular_values.first().copied().unwrap_or(0.0);
-        let rank = singular_values
-            .iter()
-            .filter(|s| **s > RANK_RTOL * top && **s > 0.0)
-            .count();
-        GraspMatrix {
-            matrix,
-            singular_values,
-            rank,
-            center,
-            length,
-        }
     }
 }

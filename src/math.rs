@@ -57,10 +57,6 @@ pub fn in_range(x: Real) -> bool {
     x == 0.0 || (MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&x.abs())
 }
 
-/// What [`in_range3`] demands, for error messages.
-pub(crate) const RANGE3: &str =
-    "must be three finite numbers, each 0 or of magnitude 1e-100 to 1e100";
-
 /// Whether every component of `v` is [`in_range`].
 pub fn in_range3(v: &Vector3) -> bool {
     v.iter().all(|c| in_range(*c))

@@ -11,11 +11,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::contact::{Contact, ContactModel};
-use crate::error::InputError;
+use crate::error::{InputError, InputErrorKind, check_positive};
 use crate::grasp::Grasp;
 use crate::math::{Real, Rotation3, UnitVector3, Vector3};
-use crate::screw::{Screw, Wrench};
 use crate::shape::Shape;
+use crate::spatial::Wrench;
 
 /// Which object the contacts are placed on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -143,33 +143,37 @@ impl RandomSpec {
     /// finite size, a finite non-negative load, `0 ≤ friction.0 ≤ friction.1`
     /// finite.
     pub fn validate(&self) -> Result<(), InputError> {
-        if self.contacts == 0 || self.contacts > crate::grasp::MAX_CONTACTS {
+        if self.contacts == 0 {
+            return Err(InputError::new("contacts", InputErrorKind::Empty));
+        }
+        if self.contacts > crate::grasp::MAX_CONTACTS {
             return Err(InputError::new(
                 "contacts",
-                format!(
-                    "must be 1 to {}, got {}",
-                    crate::grasp::MAX_CONTACTS,
-                    self.contacts
-                ),
+                InputErrorKind::TooMany {
+                    count: self.contacts,
+                    limit: crate::grasp::MAX_CONTACTS,
+                },
             ));
         }
-        if !(self.size.is_finite() && 0.5 * self.size > 0.0 && self.size < 1e100) {
+        check_positive("size", self.size)?;
+        if self.size > 1e50 {
             return Err(InputError::new(
                 "size",
-                format!("must be a positive finite length, got {}", self.size),
+                InputErrorKind::Magnitude { value: self.size },
             ));
         }
-        if !(self.load.is_finite() && self.load >= 0.0 && self.load < 1e100) {
-            return Err(InputError::new(
-                "load",
-                format!("must be a finite force >= 0, got {}", self.load),
-            ));
-        }
+        crate::error::check_nonnegative("load", self.load)?;
         let (lo, hi) = self.friction;
-        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi < 1e100) {
+        crate::error::check_nonnegative("friction[0]", lo)?;
+        crate::error::check_nonnegative("friction[1]", hi)?;
+        if hi < lo {
             return Err(InputError::new(
-                "friction",
-                format!("must be a range 0 <= lo <= hi, got ({lo}, {hi})"),
+                "friction[1]",
+                InputErrorKind::BelowOther {
+                    value: hi,
+                    other: "friction[0]",
+                    bound: lo,
+                },
             ));
         }
         Ok(())
@@ -188,7 +192,7 @@ pub fn random_problem(spec: &RandomSpec, seed: u64) -> Result<RandomProblem, Inp
     }
     Err(InputError::new(
         "",
-        "no valid problem drawn in 1000 attempts",
+        InputErrorKind::NoDraw { attempts: 1000 },
     ))
 }
 
@@ -240,7 +244,37 @@ fn try_draw(spec: &RandomSpec, rng: &mut ChaCha8Rng) -> Option<RandomProblem> {
     let torque = uniform_unit(rng) * spec.load * spec.size * rng.random_range(0.0..0.3);
     Some(RandomProblem {
         grasp: Grasp::new(contacts).ok()?,
-        external: Screw::wrench(force, torque),
+        external: Wrench::new(force, torque),
         shape,
     })
+}
+
+/// The same problem in other units: lengths (positions, torsional friction)
+/// times `lf`, forces (bounds, the load) times `ff`, torques times both.
+/// The optimal forces scale by `ff`; statuses do not change. `None` when
+/// the rescaled values leave the accepted range.
+pub fn rescale(grasp: &Grasp, w: &Wrench, lf: Real, ff: Real) -> Option<(Grasp, Wrench)> {
+    let contacts = grasp
+        .contacts()
+        .iter()
+        .map(|c| {
+            let mut c = *c;
+            c.position *= lf;
+            if let ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } = c.model
+            {
+                c.model = ContactModel::Soft {
+                    friction,
+                    torsional_friction: torsional_friction * lf,
+                };
+            }
+            c.min_normal_force *= ff;
+            c.max_normal_force = c.max_normal_force.map(|m| m * ff);
+            c
+        })
+        .collect();
+    let scaled = Grasp::new(contacts).ok()?;
+    Some((scaled, Wrench::new(w.force * ff, w.torque * ff * lf)))
 }

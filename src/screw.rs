@@ -1,11 +1,14 @@
 //! Screws: elements of the helical vector field 𝒟 of the seed paper (§2).
 //!
 //! A [`Screw`] is the pair `(ω ; X(o))`: its resultant `ω` and its moment
-//! `X(o)` about the frame origin `o`. As a wrench it is `(f ; m)`, force (N)
-//! and torque about the origin (N·m); as a dual vector it is `f + ε m`.
+//! `X(o)` about the frame origin `o`. Read as a wrench it is `(f ; m)`,
+//! force (N) and torque about the origin (N·m); as a twist `(ω ; v(o))`;
+//! as a dual vector `ω + ε X(o)`. The allocator's inputs and outputs are
+//! the distinct types [`crate::Wrench`] and [`crate::Twist`] of
+//! [`crate::spatial`]; both convert into a `Screw` for the paper's algebra.
 //!
 //! Implements, each citing the paper's equation (numbers as in the paper,
-//! read with `NOTES.md`):
+//! read as the crate root says):
 //!
 //! | operation | method | paper |
 //! |---|---|---|
@@ -47,9 +50,6 @@ pub struct Screw {
     pub moment: Vector3,
 }
 
-/// A wrench: a [`Screw`] read as (force, N ; torque about the origin, N·m).
-pub type Wrench = Screw;
-
 /// The axis of a screw: a directed line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Axis {
@@ -83,14 +83,9 @@ impl Screw {
         Screw { resultant, moment }
     }
 
-    /// A wrench from a force (N) and a torque about the frame origin (N·m).
-    pub const fn wrench(force: Vector3, torque: Vector3) -> Wrench {
-        Screw::new(force, torque)
-    }
-
     /// A pure force `force` (N) whose line of action passes through `point`
     /// (m): `(f ; point × f)`.
-    pub fn force_at(force: Vector3, point: Vector3) -> Wrench {
+    pub fn force_at(force: Vector3, point: Vector3) -> Screw {
         Screw::new(force, point.cross(&force))
     }
 
@@ -101,7 +96,7 @@ impl Screw {
     }
 
     /// A pure couple (N·m): `(0 ; torque)`, a screw of infinite pitch.
-    pub const fn couple(torque: Vector3) -> Wrench {
+    pub const fn couple(torque: Vector3) -> Screw {
         Screw::new(Vector3::new(0.0, 0.0, 0.0), torque)
     }
 
@@ -117,7 +112,7 @@ impl Screw {
     }
 
     /// Eq. 1: the moment of the field at the point `p` (m),
-    /// `X(p) = X(o) + ω × p` (NOTES.md: `M(p) = m + f × p = m − p × f`).
+    /// `X(p) = X(o) + ω × p` (with the origin on the axis reading of eq. 1: `M(p) = m + f × p = m − p × f`).
     pub fn moment_at(&self, p: &Vector3) -> Vector3 {
         self.moment + self.resultant.cross(p)
     }
@@ -182,7 +177,7 @@ impl Screw {
     }
 
     /// The screw axis: direction `ω/|ω|` through the point closest to the
-    /// origin `ω × X(o) / |ω|²` (NOTES.md: the paper's `f × m` holds only
+    /// origin `ω × X(o) / |ω|²` (the paper's `f × m` holds only
     /// for `|f| = 1`). `None` when the resultant is zero (a couple has no axis).
     pub fn axis(&self) -> Option<Axis> {
         let w2 = self.resultant.norm_squared();

@@ -9,7 +9,7 @@
 //! ellipsoid maps the shape's own axes to the object frame (`x_object =
 //! center + R x_shape`).
 
-use crate::error::InputError;
+use crate::error::{InputError, InputErrorKind, RotationFault, check_magnitude3, check_positive};
 use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3};
 
 /// How far a given rotation matrix may be from orthonormal (largest entry
@@ -73,28 +73,9 @@ pub struct LineHit {
     pub outward_normal: UnitVector3,
 }
 
-fn positive(field: &str, value: Real) -> Result<(), InputError> {
-    if value > 0.0 && crate::math::in_range(value) {
-        Ok(())
-    } else {
-        Err(InputError::new(
-            field,
-            format!("must be a positive finite length from 1e-100 to 1e100, got {value}"),
-        ))
-    }
-}
-
-fn finite_point(field: &str, v: &Vector3) -> Result<(), InputError> {
-    if crate::math::in_range3(v) {
-        Ok(())
-    } else {
-        Err(InputError::new(field, crate::math::RANGE3))
-    }
-}
-
 fn positive3(field: &str, v: &Vector3) -> Result<(), InputError> {
     for (i, c) in v.iter().enumerate() {
-        positive(&format!("{field}[{i}]"), *c)?;
+        check_positive(&format!("{field}[{i}]"), *c)?;
     }
     Ok(())
 }
@@ -102,29 +83,25 @@ fn positive3(field: &str, v: &Vector3) -> Result<(), InputError> {
 /// A proper rotation from a 3×3 matrix (rows), refusing anything farther than
 /// [`ROTATION_TOL`] from orthonormal or with determinant −1 (a reflection).
 pub fn proper_rotation(field: &str, m: &Matrix3) -> Result<Rotation3, InputError> {
+    let fault = |f: RotationFault| InputError::new(field, InputErrorKind::Rotation(f));
     if !m.iter().all(|c| c.is_finite()) {
-        return Err(InputError::new(field, "must hold nine finite numbers"));
+        return Err(fault(RotationFault::Shape));
     }
     let err = (m.transpose() * m - Matrix3::identity()).abs().max();
     if !(err <= ROTATION_TOL) {
-        return Err(InputError::new(
-            field,
-            format!(
-                "is not a rotation: R^T R differs from the identity by {err:.1e} (tolerance {ROTATION_TOL:.0e})"
-            ),
-        ));
+        return Err(fault(RotationFault::NotOrthonormal {
+            deviation: err,
+            tolerance: ROTATION_TOL,
+        }));
     }
     if m.determinant() < 0.0 {
-        return Err(InputError::new(
-            field,
-            "is a reflection (determinant -1), not a proper rotation",
-        ));
+        return Err(fault(RotationFault::Reflection));
     }
     // Re-orthonormalise: polar decomposition by a few Newton steps.
     let mut r = *m;
     for _ in 0..3 {
         let Some(inv) = r.try_inverse() else {
-            return Err(InputError::new(field, "is singular"));
+            return Err(fault(RotationFault::Singular));
         };
         r = (r + inv.transpose()) * 0.5;
     }
@@ -134,8 +111,8 @@ pub fn proper_rotation(field: &str, m: &Matrix3) -> Result<Rotation3, InputError
 impl Shape {
     /// A validated sphere.
     pub fn sphere(center: Vector3, radius: Real) -> Result<Shape, InputError> {
-        finite_point("object.center", &center)?;
-        positive("object.radius", radius)?;
+        check_magnitude3("object.center", &center)?;
+        check_positive("object.radius", radius)?;
         Ok(Shape::Sphere { center, radius })
     }
 
@@ -145,7 +122,7 @@ impl Shape {
         radii: Vector3,
         rotation: Rotation3,
     ) -> Result<Shape, InputError> {
-        finite_point("object.center", &center)?;
+        check_magnitude3("object.center", &center)?;
         positive3("object.radii", &radii)?;
         Ok(Shape::Ellipsoid {
             center,
@@ -160,7 +137,7 @@ impl Shape {
         half_extents: Vector3,
         rotation: Rotation3,
     ) -> Result<Shape, InputError> {
-        finite_point("object.center", &center)?;
+        check_magnitude3("object.center", &center)?;
         positive3("object.half_extents", &half_extents)?;
         Ok(Shape::Box {
             center,
@@ -176,12 +153,12 @@ impl Shape {
         radius: Real,
         half_height: Real,
     ) -> Result<Shape, InputError> {
-        finite_point("object.center", &center)?;
-        finite_point("object.axis", &axis)?;
+        check_magnitude3("object.center", &center)?;
+        check_magnitude3("object.axis", &axis)?;
         let axis = crate::math::unit(&axis)
-            .ok_or_else(|| InputError::new("object.axis", "must be a non-zero direction"))?;
-        positive("object.radius", radius)?;
-        positive("object.half_height", half_height)?;
+            .ok_or_else(|| InputError::new("object.axis", InputErrorKind::ZeroVector))?;
+        check_positive("object.radius", radius)?;
+        check_positive("object.half_height", half_height)?;
         Ok(Shape::Cylinder {
             center,
             axis,
@@ -208,21 +185,6 @@ impl Shape {
             | Shape::Ellipsoid { center, .. }
             | Shape::Box { center, .. }
             | Shape::Cylinder { center, .. } => *center,
-        }
-    }
-
-    /// A length that bounds the shape: the radius of a sphere about
-    /// [`Shape::center`] that contains it (m).
-    pub fn bounding_radius(&self) -> Real {
-        match self {
-            Shape::Sphere { radius, .. } => *radius,
-            Shape::Ellipsoid { radii, .. } => radii.max(),
-            Shape::Box { half_extents, .. } => half_extents.norm(),
-            Shape::Cylinder {
-                radius,
-                half_height,
-                ..
-            } => radius.hypot(*half_height),
         }
     }
 

@@ -8,11 +8,11 @@ mod common;
 use common::*;
 use rand::Rng;
 use screwgrasp::allocate::{
-    Objective, Path, PathChoice, Settings, Status, allocate, force_closure,
-    min_friction_for_closure,
+    AllocateError, Engine, Objective, Path, PathChoice, Settings, Status, Task, allocate,
+    force_closure, min_friction_for_closure,
 };
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Contact, Grasp, Isometry3, Real, Screw, Vector3};
+use screwgrasp::{Contact, Grasp, Isometry3, Real, Screw, Vector3, Wrench};
 
 /// The accuracy claimed for every optimal answer (relative, see `measure`).
 const TOL: Real = 1e-9;
@@ -41,32 +41,14 @@ fn random_grasps_pass_the_independent_check() {
                         };
                         let p = random_problem(&spec, seed).unwrap();
                         let margin = if seed % 3 == 0 { 0.2 } else { 0.0 };
-                        let settings = Settings::default()
-                            .with_objective(objective)
-                            .with_friction_margin(margin);
-                        let a = allocate(&p.grasp, &p.external, &settings).unwrap();
+                        let task = Task::new(objective).with_friction_margin(margin);
+                        let a =
+                            allocate(&p.grasp, &p.external, &task, &Settings::default()).unwrap();
                         let what = format!(
                             "seed {seed}: {n} contacts, {shape:?}, {models:?}, {objective}, bounds {bounds}"
                         );
-                        match a.status {
-                            Status::Optimal => {
-                                assert_verified(&p.grasp, &p.external, margin, &a, TOL, &what);
-                                counts[0] += 1;
-                            }
-                            Status::Infeasible => {
-                                assert!(
-                                    certificate_holds(
-                                        &p.grasp,
-                                        &p.external,
-                                        margin,
-                                        &a.escape.unwrap()
-                                    ),
-                                    "{what}"
-                                );
-                                counts[1] += 1;
-                            }
-                            Status::SolverFailure => panic!("{what}: {:?}", a.trouble),
-                        }
+                        assert_answer(&p.grasp, &p.external, &task, &a, false, &what);
+                        counts[usize::from(!a.is_optimal())] += 1;
                     }
                 }
             }
@@ -100,10 +82,12 @@ fn three_contact_paths_agree() {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, seed).unwrap();
-        let settings = Settings::default().with_objective(objective);
+        let task = Task::new(objective);
+        let settings = Settings::default();
         let Ok(screw) = allocate(
             &p.grasp,
             &p.external,
+            &task,
             &settings.with_path(PathChoice::Screw),
         ) else {
             continue; // the screw path does not apply (singular or ill-conditioned basis)
@@ -111,15 +95,16 @@ fn three_contact_paths_agree() {
         let general = allocate(
             &p.grasp,
             &p.external,
+            &task,
             &settings.with_path(PathChoice::General),
         )
         .unwrap();
-        assert_eq!(screw.path, Path::Screw);
-        assert_eq!(screw.status, general.status, "seed {seed}");
-        if screw.status == Status::Optimal {
+        assert_eq!(screw.solver.path, Path::Screw);
+        assert_eq!(screw.status.name(), general.status.name(), "seed {seed}");
+        if screw.is_optimal() {
             let (s, g) = (
-                screw.objective_value.unwrap(),
-                general.objective_value.unwrap(),
+                screw.objective_value().unwrap(),
+                general.objective_value().unwrap(),
             );
             let rel = (s - g).abs() / g.abs().max(1e-300);
             worst = worst.max(rel);
@@ -135,16 +120,13 @@ fn three_contact_paths_agree() {
                 rel <= tol,
                 "seed {seed} {objective}: screw {s} general {g} ({rel:e})"
             );
-            assert_verified(&p.grasp, &p.external, 0.0, &screw, TOL, "screw path");
+            assert_verified(&p.grasp, &p.external, &task, &screw, TOL, "screw path");
             optimal += 1;
-            dense_alone += usize::from(screw.attempts == 1);
+            dense_alone += usize::from(
+                screw.solver.attempts == 1 && screw.solver.engine == Engine::Structured,
+            );
         } else {
-            assert!(certificate_holds(
-                &p.grasp,
-                &p.external,
-                0.0,
-                &screw.escape.unwrap()
-            ));
+            assert_answer(&p.grasp, &p.external, &task, &screw, false, "screw path");
         }
         compared += 1;
     }
@@ -170,7 +152,7 @@ fn far_away_bounds_do_not_loosen_the_screw_path() {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, 70_000 + seed).unwrap();
-        let load = p.external.resultant.norm();
+        let load = p.external.force.norm();
         let bounded: Vec<Contact> = p
             .grasp
             .contacts()
@@ -182,20 +164,23 @@ fn far_away_bounds_do_not_loosen_the_screw_path() {
             .collect();
         let bounded = Grasp::new(bounded).unwrap();
         for objective in Objective::ALL {
-            let s = Settings::default().with_objective(objective);
-            let Ok(free) = allocate(&p.grasp, &p.external, &s.with_path(PathChoice::Screw)) else {
+            let t = Task::new(objective);
+            let s = Settings::default();
+            let Ok(free) = allocate(&p.grasp, &p.external, &t, &s.with_path(PathChoice::Screw))
+            else {
                 continue;
             };
-            if free.status != Status::Optimal {
+            if !free.is_optimal() {
                 continue;
             }
-            let capped = allocate(&bounded, &p.external, &s.with_path(PathChoice::Screw)).unwrap();
+            let capped =
+                allocate(&bounded, &p.external, &t, &s.with_path(PathChoice::Screw)).unwrap();
             let general =
-                allocate(&bounded, &p.external, &s.with_path(PathChoice::General)).unwrap();
+                allocate(&bounded, &p.external, &t, &s.with_path(PathChoice::General)).unwrap();
             let (a, b, g) = (
-                free.objective_value.unwrap(),
-                capped.objective_value.unwrap(),
-                general.objective_value.unwrap(),
+                free.objective_value().unwrap(),
+                capped.objective_value().unwrap(),
+                general.objective_value().unwrap(),
             );
             let tol = if objective == Objective::MinForceNorm {
                 2e-6
@@ -228,35 +213,41 @@ fn auto_uses_the_screw_path_and_falls_back_where_it_must() {
             .collect();
         Grasp::new(contacts).unwrap()
     };
-    let g = Screw::wrench(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
-    let a = allocate(&tripod(-0.02, 0.5), &g, &Settings::default()).unwrap();
-    assert_eq!(a.path, Path::Screw);
+    let g = Wrench::new(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
+    let (task, settings) = (Task::default(), Settings::default());
+    let a = allocate(&tripod(-0.02, 0.5), &g, &task, &settings).unwrap();
+    assert_eq!(a.solver.path, Path::Screw);
     // The planar tripod: coplanar normals, so the general path, and it says why.
-    let planar = allocate(&tripod(0.0, 0.5), &g, &Settings::default()).unwrap();
-    assert_eq!(planar.status, Status::Optimal);
+    let planar = allocate(&tripod(0.0, 0.5), &g, &task, &settings).unwrap();
+    assert!(planar.is_optimal());
     assert!(
         matches!(
-            planar.path.fallback().map(|f| f.code()),
+            planar.solver.path.fallback().map(|f| f.code()),
             Some("coplanar_normals")
         ),
         "{:?}",
-        planar.path
+        planar.solver.path
     );
-    assert_verified(&tripod(0.0, 0.5), &g, 0.0, &planar, TOL, "planar tripod");
-    // Asking for the screw path there is an error, not a silent switch.
+    assert_verified(&tripod(0.0, 0.5), &g, &task, &planar, TOL, "planar tripod");
+    // Asking for the screw path there is an error, not a silent switch, and
+    // it carries the reason.
     let e = allocate(
         &tripod(0.0, 0.5),
         &g,
-        &Settings::default().with_path(PathChoice::Screw),
+        &task,
+        &settings.with_path(PathChoice::Screw),
     )
     .unwrap_err();
-    assert_eq!(e.field, "path");
+    assert!(
+        matches!(&e, AllocateError::ScrewPathUnavailable(f) if f.code() == "coplanar_normals"),
+        "{e:?}"
+    );
     // A frictionless finger among three: general path.
     let mut contacts = tripod(-0.02, 0.5).contacts().to_vec();
     contacts[1].model = screwgrasp::ContactModel::Frictionless;
-    let a = allocate(&Grasp::new(contacts).unwrap(), &g, &Settings::default()).unwrap();
+    let a = allocate(&Grasp::new(contacts).unwrap(), &g, &task, &settings).unwrap();
     assert!(matches!(
-        a.path.fallback().map(|f| f.code()),
+        a.solver.path.fallback().map(|f| f.code()),
         Some("no_friction")
     ));
 }
@@ -264,7 +255,7 @@ fn auto_uses_the_screw_path_and_falls_back_where_it_must() {
 #[test]
 fn infeasible_for_every_cause_with_a_verified_escape() {
     let v = Vector3::new;
-    let gravity = Screw::wrench(v(0.0, 0.0, -9.81), Vector3::zeros());
+    let gravity = Wrench::new(v(0.0, 0.0, -9.81), Vector3::zeros());
     let ring = |z: Real, r: Real, k: usize| -> Vec<Vector3> {
         (0..k)
             .map(|i| {
@@ -281,7 +272,7 @@ fn infeasible_for_every_cause_with_a_verified_escape() {
         )
         .unwrap()
     };
-    let cases: Vec<(&str, Grasp, Screw)> = vec![
+    let cases: Vec<(&str, Grasp, Wrench)> = vec![
         (
             // All contacts under the object pushing up; the load lifts it.
             "all contacts on one side",
@@ -292,7 +283,7 @@ fn infeasible_for_every_cause_with_a_verified_escape() {
                     .collect(),
             )
             .unwrap(),
-            Screw::wrench(v(0.0, 0.0, 5.0), Vector3::zeros()),
+            Wrench::new(v(0.0, 0.0, 5.0), Vector3::zeros()),
         ),
         // Fingers above the equator: their cones point down; tan 30° is needed.
         (
@@ -314,7 +305,7 @@ fn infeasible_for_every_cause_with_a_verified_escape() {
                     .collect(),
             )
             .unwrap(),
-            Screw::wrench(v(0.0, 0.0, -50.0), Vector3::zeros()),
+            Wrench::new(v(0.0, 0.0, -50.0), Vector3::zeros()),
         ),
         (
             // Every normal passes through the centre: no torque about it.
@@ -327,23 +318,23 @@ fn infeasible_for_every_cause_with_a_verified_escape() {
                     .collect(),
             )
             .unwrap(),
-            Screw::wrench(Vector3::zeros(), v(0.0, 0.0, 0.1)),
+            Wrench::new(Vector3::zeros(), v(0.0, 0.0, 0.1)),
         ),
     ];
     for (what, grasp, w) in cases {
         for path in [PathChoice::Auto, PathChoice::General] {
-            let a = allocate(&grasp, &w, &Settings::default().with_path(path)).unwrap();
-            assert_eq!(
-                a.status,
-                Status::Infeasible,
-                "{what} ({path:?}): {:?}",
-                a.trouble
-            );
-            assert!(a.contacts.is_empty() && a.objective_value.is_none() && a.residual.is_none());
-            assert!(
-                certificate_holds(&grasp, &w, 0.0, &a.escape.unwrap()),
-                "{what}"
-            );
+            let a = allocate(
+                &grasp,
+                &w,
+                &Task::default(),
+                &Settings::default().with_path(path),
+            )
+            .unwrap();
+            let Status::Infeasible(c) = &a.status else {
+                panic!("{what} ({path:?}): {:?}", a.status);
+            };
+            assert!(a.contacts().is_empty() && a.objective_value().is_none());
+            assert!(certificate_holds(&grasp, &w, 0.0, &c.twist), "{what}");
         }
     }
     // The escape of the lifted object is upward: v(c) along +z.
@@ -356,13 +347,14 @@ fn infeasible_for_every_cause_with_a_verified_escape() {
     .unwrap();
     let a = allocate(
         &grasp,
-        &Screw::wrench(v(0.0, 0.0, 5.0), Vector3::zeros()),
+        &Wrench::new(v(0.0, 0.0, 5.0), Vector3::zeros()),
+        &Task::default(),
         &Settings::default(),
     )
     .unwrap();
-    let t = a.escape.unwrap();
+    let t = a.certificate().unwrap().twist;
     let centroid = v(0.0, 0.0, -0.05);
-    assert!(t.moment_at(&centroid).z > 0.0);
+    assert!(t.velocity_at(&centroid).z > 0.0);
 }
 
 #[test]
@@ -376,30 +368,31 @@ fn scaling_the_load_scales_the_forces() {
         };
         let p = random_problem(&spec, seed + 300).unwrap();
         let k: Real = 10f64.powf(r.random_range(-3.0..3.0));
-        let s = Settings::default().with_objective(Objective::MinForceNorm); // unique optimum
-        let a = allocate(&p.grasp, &p.external, &s).unwrap();
-        let b = allocate(&p.grasp, &(p.external * k), &s).unwrap();
-        assert_eq!(a.status, b.status);
-        if a.status != Status::Optimal {
+        let t = Task::new(Objective::MinForceNorm); // unique optimum
+        let s = Settings::default();
+        let a = allocate(&p.grasp, &p.external, &t, &s).unwrap();
+        let b = allocate(&p.grasp, &(p.external * k), &t, &s).unwrap();
+        assert_eq!(a.status.name(), b.status.name());
+        if !a.is_optimal() {
             continue;
         }
         let fscale = a
-            .contacts
+            .contacts()
             .iter()
             .map(|c| c.force.norm())
             .fold(0.0, Real::max);
         // Unique optimum; pinned to about the square root of the solver's
         // gap (1e-12) near a cone's apex: compare at 1e-5 of the largest force.
-        for (x, y) in a.contacts.iter().zip(&b.contacts) {
+        for (x, y) in a.contacts().iter().zip(b.contacts()) {
             assert!(
                 (x.force * k - y.force).norm() <= 1e-5 * fscale * k,
                 "seed {seed}, k = {k}"
             );
         }
         assert_close(
-            b.objective_value.unwrap(),
-            a.objective_value.unwrap() * k * k,
-            b.objective_value.unwrap(),
+            b.objective_value().unwrap(),
+            a.objective_value().unwrap() * k * k,
+            b.objective_value().unwrap(),
             1e-7,
             "objective scales by k²",
         );
@@ -431,25 +424,25 @@ fn a_rigid_motion_of_the_problem_moves_the_forces() {
                 .collect(),
         )
         .unwrap();
-        let w = p.external.transform(&g);
+        let w = Wrench::from(Screw::from(p.external).transform(&g));
         for objective in Objective::ALL {
-            let s = Settings::default().with_objective(objective);
-            let a = allocate(&p.grasp, &p.external, &s).unwrap();
-            let b = allocate(&moved, &w, &s).unwrap();
-            assert_eq!(a.status, b.status, "seed {seed}");
-            if a.status == Status::Optimal {
-                let (x, y) = (a.objective_value.unwrap(), b.objective_value.unwrap());
+            let (t, s) = (Task::new(objective), Settings::default());
+            let a = allocate(&p.grasp, &p.external, &t, &s).unwrap();
+            let b = allocate(&moved, &w, &t, &s).unwrap();
+            assert_eq!(a.status.name(), b.status.name(), "seed {seed}");
+            if a.is_optimal() {
+                let (x, y) = (a.objective_value().unwrap(), b.objective_value().unwrap());
                 assert!(
                     (x - y).abs() <= 1e-7 * x.abs().max(1e-12),
                     "seed {seed} {objective}: {x} vs {y}"
                 );
                 if objective == Objective::MinForceNorm {
                     let fscale = a
-                        .contacts
+                        .contacts()
                         .iter()
                         .map(|c| c.force.norm())
                         .fold(0.0, Real::max);
-                    for (ca, cb) in a.contacts.iter().zip(&b.contacts) {
+                    for (ca, cb) in a.contacts().iter().zip(b.contacts()) {
                         // The quadratic optimum is unique, but an interior-point
                         // method pins contacts near a cone's apex only to about
                         // the square root of its gap (1e-12): 1e-6.
@@ -479,26 +472,17 @@ fn more_friction_never_needs_more_force_and_a_margin_never_less() {
         };
         let p = random_problem(&spec, seed + 900).unwrap();
         let solve = |grasp: &Grasp, margin: Real| {
-            let a = allocate(
-                grasp,
-                &p.external,
-                &Settings::default().with_friction_margin(margin),
-            )
-            .unwrap();
-            (a.status, a.objective_value)
+            let task = Task::default().with_friction_margin(margin);
+            let a = allocate(grasp, &p.external, &task, &Settings::default()).unwrap();
+            a.objective_value()
         };
         let base = solve(&p.grasp, 0.0);
         let more = solve(&scale_friction(&p.grasp, 1.5), 0.0);
         let margin = solve(&p.grasp, 0.25);
-        if let (Status::Optimal, Some(b)) = base {
-            let (st, m) = more;
-            assert_eq!(
-                st,
-                Status::Optimal,
-                "seed {seed}: more friction lost feasibility"
-            );
-            assert!(m.unwrap() <= b * (1.0 + 1e-7), "seed {seed}: {m:?} > {b}");
-            if let (Status::Optimal, Some(g)) = margin {
+        if let Some(b) = base {
+            let m = more.expect("more friction keeps feasibility");
+            assert!(m <= b * (1.0 + 1e-7), "seed {seed}: {m:?} > {b}");
+            if let Some(g) = margin {
                 assert!(
                     g >= b * (1.0 - 1e-7),
                     "seed {seed}: margin lowered the force {g} < {b}"
@@ -506,7 +490,7 @@ fn more_friction_never_needs_more_force_and_a_margin_never_less() {
             }
         } else {
             // infeasible without a margin stays infeasible with one
-            assert_ne!(margin.0, Status::Optimal, "seed {seed}");
+            assert!(margin.is_none(), "seed {seed}");
         }
     }
 }
@@ -554,15 +538,19 @@ fn millimetres_and_kilonewtons_solve_to_the_same_relative_accuracy() {
         for (lf, ff) in [(1e3, 1e3), (1.0, 1e-3), (1e-3, 1e6), (1e3, 1e-3)] {
             let (scaled, w) = rescale(&p.grasp, &p.external, lf, ff);
             for objective in Objective::ALL {
-                let s = Settings::default().with_objective(objective);
-                let a = allocate(&p.grasp, &p.external, &s).unwrap();
-                let b = allocate(&scaled, &w, &s).unwrap();
-                assert_eq!(a.status, b.status, "seed {seed}, factors {lf} {ff}");
-                if a.status == Status::Optimal {
+                let (t, s) = (Task::new(objective), Settings::default());
+                let a = allocate(&p.grasp, &p.external, &t, &s).unwrap();
+                let b = allocate(&scaled, &w, &t, &s).unwrap();
+                assert_eq!(
+                    a.status.name(),
+                    b.status.name(),
+                    "seed {seed}, factors {lf} {ff}"
+                );
+                if a.is_optimal() {
                     assert_verified(
                         &scaled,
                         &w,
-                        0.0,
+                        &t,
                         &b,
                         TOL,
                         &format!("seed {seed} x({lf}, {ff})"),
@@ -573,8 +561,8 @@ fn millimetres_and_kilonewtons_solve_to_the_same_relative_accuracy() {
                         ff
                     };
                     let (x, y) = (
-                        a.objective_value.unwrap() * unit,
-                        b.objective_value.unwrap(),
+                        a.objective_value().unwrap() * unit,
+                        b.objective_value().unwrap(),
                     );
                     assert!(
                         (x - y).abs() <= 1e-7 * x.abs().max(1e-300),
@@ -598,12 +586,13 @@ fn a_zero_load_needs_no_force() {
         for objective in Objective::ALL {
             let a = allocate(
                 &p.grasp,
-                &Screw::ZERO,
-                &Settings::default().with_objective(objective),
+                &Wrench::ZERO,
+                &Task::new(objective),
+                &Settings::default(),
             )
             .unwrap();
-            assert_eq!(a.status, Status::Optimal);
-            for c in &a.contacts {
+            assert!(a.is_optimal());
+            for c in a.contacts() {
                 assert!(c.force.norm() <= 1e-9 && c.torsion.abs() <= 1e-9, "{c:?}");
             }
         }
@@ -635,13 +624,14 @@ fn force_closure_and_the_friction_it_needs() {
     // The equatorial tripod on a sphere: every normal through the centre, so
     // no friction resists a torque about the vertical... but with friction
     // the tangential forces do, and any μ > 0 closes it.
-    let fc = force_closure(&grasp(ring(0.0, 3), 0.5));
+    let s = Settings::default();
+    let fc = force_closure(&grasp(ring(0.0, 3), 0.5), &s);
     assert!(fc.is_force_closure && fc.rank == 6);
     assert!(fc.margin.unwrap() > 0.0 && fc.margin.unwrap() <= 1.0);
-    let mu = min_friction_for_closure(&grasp(ring(0.0, 3), 0.5)).unwrap();
+    let mu = min_friction_for_closure(&grasp(ring(0.0, 3), 0.5), &s).unwrap();
     assert!(mu < 1e-5, "{mu}");
     // 30° below the equator: the cones must reach horizontal: μ* = tan 30°.
-    let mu = min_friction_for_closure(&grasp(ring(-0.025, 3), 0.5)).unwrap();
+    let mu = min_friction_for_closure(&grasp(ring(-0.025, 3), 0.5), &s).unwrap();
     assert!((mu - (30f64).to_radians().tan()).abs() < 1e-5, "{mu}");
     // Frictionless contacts on a sphere never resist torque about its centre.
     let f = Grasp::new(
@@ -652,22 +642,22 @@ fn force_closure_and_the_friction_it_needs() {
             .collect(),
     )
     .unwrap();
-    let fc = force_closure(&f);
+    let fc = force_closure(&f, &s);
     assert!(!fc.is_force_closure && fc.rank < 6);
     // Two opposed fingers: rank 5 at best (no torque about their line).
     let pinch = grasp(
         vec![Vector3::new(0.05, 0.0, 0.0), Vector3::new(-0.05, 0.0, 0.0)],
         1.0,
     );
-    let fc = force_closure(&pinch);
+    let fc = force_closure(&pinch, &s);
     assert!(!fc.is_force_closure && fc.rank == 5, "{fc:?}");
     // Closure implies every random load is held.
     let closed = grasp(ring(-0.01, 4), 0.6);
-    assert!(force_closure(&closed).is_force_closure);
+    assert!(force_closure(&closed, &s).is_force_closure);
     let mut r = rng(72);
     for _ in 0..100 {
-        let w = Screw::wrench(vec3(&mut r, 50.0), vec3(&mut r, 2.0));
-        let a = allocate(&closed, &w, &Settings::default()).unwrap();
-        assert_eq!(a.status, Status::Optimal);
+        let w = Wrench::new(vec3(&mut r, 50.0), vec3(&mut r, 2.0));
+        let a = allocate(&closed, &w, &Task::default(), &s).unwrap();
+        assert!(a.is_optimal());
     }
 }

@@ -1,14 +1,21 @@
 //! The real binary, run in temporary directories: every command, whole
-//! outputs against golden files where they are deterministic (timings
-//! masked), exit codes, a table of broken inputs, and a closed pipe.
+//! outputs against expected files compared by structure and value (numbers
+//! to 1e-6 relative; timings, iteration counts and the non-unique escape
+//! twist masked, the twist checked as a certificate instead), exit codes, a
+//! table of broken inputs, and a closed pipe.
 //!
-//! `SCREWGRASP_BLESS=1 cargo test --release --test cli` rewrites the golden
-//! files in `tests/golden/` after a deliberate change of output.
+//! `SCREWGRASP_BLESS=1 cargo test --release --test cli` rewrites the
+//! expected files in `tests/golden/` (masked) after a deliberate change of
+//! output; review the diff before committing it.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use assert_cmd::cargo::CommandCargoExt;
+use common::golden::{compare_json, compare_text, line_matches, mask_json};
+use screwgrasp::{Problem, Twist, Vector3};
 
 fn bin() -> Command {
     let mut c = Command::cargo_bin("screwgrasp").unwrap();
@@ -31,15 +38,24 @@ fn run(args: &[&str]) -> Run {
     }
 }
 
-/// Replaces what varies from run to run (timings) with a placeholder.
+/// Replaces what is not judged as a value with `[..]`: timings, iteration
+/// counts and rounding-level residuals (the footer line), and the escape
+/// twist (not unique: checked as a certificate where it is printed).
 fn mask(s: &str) -> String {
     s.lines()
         .map(|l| {
-            if let Some(i) = l.find("solve time ") {
-                format!("{}solve time <masked>", &l[..i])
-            } else if let Some(i) = l.find("\"solve_time_s\": ") {
-                let end = l[i..].find(',').map_or(l.len(), |e| i + e);
-                format!("{}\"solve_time_s\": <masked>{}", &l[..i], &l[end..])
+            if l.contains("solve time ") {
+                let residual = if l.contains("residual") {
+                    "residual [..]   "
+                } else {
+                    ""
+                };
+                format!("  {residual}iterations [..]   solve time [..]")
+            } else if let Some(rest) = l.strip_prefix("    angular velocity") {
+                let _ = rest;
+                "    angular velocity    [..] rad/s".to_string()
+            } else if l.starts_with("    velocity at origin") {
+                "    velocity at origin  [..] m/s".to_string()
             } else {
                 l.to_string()
             }
@@ -49,34 +65,105 @@ fn mask(s: &str) -> String {
         + "\n"
 }
 
+fn golden_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(name)
+}
+
+/// Compares `actual` (masked) with the expected file by structure and value.
 #[track_caller]
 fn golden(name: &str, actual: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/golden")
-        .join(name);
+    let path = golden_path(name);
+    let actual = mask(actual);
     if std::env::var_os("SCREWGRASP_BLESS").is_some() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, actual).unwrap();
+        std::fs::write(&path, &actual).unwrap();
         return;
     }
     let expected = std::fs::read_to_string(&path)
-        .unwrap_or_else(|_| panic!("no golden file {}", path.display()));
-    if expected != actual {
-        let diff: Vec<String> = expected
-            .lines()
-            .zip(actual.lines())
-            .enumerate()
-            .filter(|(_, (e, a))| e != a)
-            .take(10)
-            .map(|(i, (e, a))| format!("line {}:\n  expected: {e}\n  actual:   {a}", i + 1))
-            .collect();
-        panic!(
-            "{name} differs from its golden file ({} vs {} lines):\n{}",
-            expected.lines().count(),
-            actual.lines().count(),
-            diff.join("\n")
-        );
+        .unwrap_or_else(|_| panic!("no expected file {}", path.display()));
+    if let Err(diff) = compare_text(&expected, &actual) {
+        panic!("{name} differs from {}:\n{diff}", path.display());
     }
+}
+
+/// The JSON keys not judged as values: timings and solver effort, the
+/// rounding-level residual, and the non-unique escape twist.
+const VOLATILE: [&str; 5] = [
+    "solver.iterations",
+    "solver.solve_time_s",
+    "solver.attempts",
+    "residual",
+    "escape_twist",
+];
+
+/// Compares JSON output with the expected file by structure and value.
+#[track_caller]
+fn golden_json(name: &str, actual: &str) {
+    let path = golden_path(name);
+    let mut actual: serde_json::Value = serde_json::from_str(actual).unwrap();
+    mask_json(&mut actual, &VOLATILE);
+    if std::env::var_os("SCREWGRASP_BLESS").is_some() {
+        let text = serde_json::to_string_pretty(&actual).unwrap() + "\n";
+        std::fs::write(&path, text).unwrap();
+        return;
+    }
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&path)
+            .unwrap_or_else(|_| panic!("no expected file {}", path.display())),
+    )
+    .unwrap();
+    if let Err(diff) = compare_json(&expected, &actual) {
+        panic!("{name} differs from {}:\n{diff}", path.display());
+    }
+}
+
+/// The escape twist of a solution's JSON, checked as a certificate of its
+/// problem by the tests' independent checker.
+#[track_caller]
+fn assert_certificate(file: &str, solution: &serde_json::Value) {
+    let p = Problem::from_file(Path::new(file)).unwrap();
+    let v = |k: &str| {
+        let a = solution["escape_twist"][k].as_array().unwrap();
+        Vector3::new(
+            a[0].as_f64().unwrap(),
+            a[1].as_f64().unwrap(),
+            a[2].as_f64().unwrap(),
+        )
+    };
+    let twist = Twist::new(v("angular"), v("linear"));
+    assert!(
+        common::certificate_holds(&p.grasp, &p.external, p.task.friction_margin, &twist),
+        "{file}: the printed escape twist is no certificate"
+    );
+}
+
+#[test]
+fn the_comparison_judges_values_and_shows_every_difference() {
+    assert!(line_matches("  total   11.490 N", "  total   11.4900 N"));
+    assert!(!line_matches("  total   11.490 N", "  total   11.491 N"));
+    assert!(line_matches(
+        "f̂_1 = 7.9991 + ε 0.0011995",
+        "f̂_1 = 7.9991 + ε 0.0011995"
+    ));
+    assert!(!line_matches("f̂_1 = 7.9991", "f̂_2 = 7.9991"));
+    assert!(line_matches("time [..] µs", "time 56.7 µs"));
+    assert!(line_matches("a [..] b [..]", "a 1 b 2 3"));
+    assert!(!line_matches("a [..] b", "a 1 c"));
+    assert!(compare_text("x 1\n...\ny 2\n", "x 1\nq\nr\ny 2\n").is_ok());
+    // Every differing line is shown, and lines only one side has; an
+    // inserted line shows as one difference, not as a cascade.
+    let diff = compare_text("x 1\ny 2\nw\n", "x 1\ny 3\nw\nextra\n").unwrap_err();
+    assert_eq!(diff.lines().count(), 3, "{diff}");
+    let diff = compare_text("a\nb\nc\nd\n", "a\nnew\nb\nc\nd\n").unwrap_err();
+    assert_eq!(diff, "+ actual line 2:   new");
+    let diff = compare_json(
+        &serde_json::json!({"a": [1.0, 2.0], "b": "x", "t": "[..]"}),
+        &serde_json::json!({"a": [1.0, 2.1], "b": "y", "t": 5, "c": 1}),
+    )
+    .unwrap_err();
+    assert_eq!(diff.lines().count(), 3, "{diff}");
 }
 
 #[test]
@@ -84,10 +171,10 @@ fn solve_prints_a_table_and_json() {
     let r = run(&["solve", "problems/tripod_sphere.json"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(r.stderr.is_empty());
-    golden("solve_tripod_sphere.txt", &mask(&r.stdout));
+    golden("solve_tripod_sphere.txt", &r.stdout);
     let r = run(&["solve", "problems/tripod_sphere.json", "--json"]);
     assert_eq!(r.code, 0);
-    golden("solve_tripod_sphere.json", &mask(&r.stdout));
+    golden_json("solve_tripod_sphere.json", &r.stdout);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     for key in [
         "name",
@@ -145,10 +232,11 @@ fn solve_flags_override_objective_and_path() {
 fn infeasible_and_fallback_outputs() {
     let r = run(&["solve", "problems/heavy_infeasible.json"]);
     assert_eq!(r.code, 0, "infeasible is a conclusion");
-    golden("solve_heavy_infeasible.txt", &mask(&r.stdout));
+    golden("solve_heavy_infeasible.txt", &r.stdout);
     let r = run(&["solve", "problems/heavy_infeasible.json", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["status"], "infeasible");
+    assert_certificate("problems/heavy_infeasible.json", &v);
     assert!(v["objective_value"].is_null() && v["residual"].is_null());
     assert_eq!(v["contacts"], serde_json::json!([]));
     assert!(v["escape_twist"]["angular"].is_array());
@@ -188,7 +276,7 @@ fn analyze_and_locate() {
     assert!(v["closed_form"]["biorthogonality"].as_f64().unwrap() < 1e-12);
     let r = run(&["locate", "problems/locate_third_finger.json", "--json"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    golden("locate_third_finger.json", &r.stdout);
+    golden_json("locate_third_finger.json", &r.stdout);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let cands = v["candidates"].as_array().unwrap();
     assert_eq!(cands.len(), 2);
@@ -232,10 +320,37 @@ fn validate_reports_each_file() {
     ]);
     assert_eq!(r.code, 2, "one file is invalid");
     let expected = format!(
-        "problems/tripod_sphere.json: ok\n{}: contacts: at least one contact is needed\nproblems/quadruped_ground.json: ok\n",
+        "problems/tripod_sphere.json: ok\n{}: contacts: needs at least one entry\nproblems/quadruped_ground.json: ok\n",
         bad.display()
     );
     assert_eq!(r.stdout, expected);
+    // Every error of a file, one line each, in document order.
+    let many = dir.path().join("many.json");
+    std::fs::write(
+        &many,
+        r#"{"contacts": [{"position": [0, 0], "normal": [1, 0, 0], "friction": -1},
+                         {"position": [0, 0, 0], "normal": [0, 0, 0], "friction": 0.5}],
+            "external_wrench": {"force": [0, 0, "x"]}, "objectiv": 1}"#,
+    )
+    .unwrap();
+    let r = run(&["validate", many.to_str().unwrap()]);
+    assert_eq!(r.code, 2);
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    let m = many.display().to_string();
+    assert_eq!(
+        lines,
+        [
+            format!(
+                "{m}: objectiv: is not a field of format 1 (expected one of format, name, contacts, external_wrench, objective, friction_margin, object)"
+            ),
+            format!("{m}: contacts[0].position: must have 3 entries, found 2"),
+            format!("{m}: contacts[0].friction: must be >= 0, got -1"),
+            format!("{m}: contacts[1].normal: must be non-zero"),
+            format!("{m}: external_wrench.force[2]: expected a number, found a string"),
+        ],
+        "{}",
+        r.stdout
+    );
     let mut all: Vec<String> = std::fs::read_dir("problems")
         .unwrap()
         .map(|e| e.unwrap().path().display().to_string())
@@ -439,8 +554,33 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
             r#"{"contacts": [ }"#.into(),
             "(line 1, column 16)",
         ),
-        ("empty", String::new(), ":1:0"),
-        ("not_json", "hello, grasp".into(), ":1:1"),
+        (
+            "empty",
+            String::new(),
+            "EOF while parsing a value (line 1, column 0)",
+        ),
+        (
+            "not_json",
+            "hello, grasp".into(),
+            "expected value (line 1, column 1)",
+        ),
+        (
+            "top_level_array",
+            format!("[{}]", with_top(r#""name": "t""#)),
+            "expected a JSON object (problem format 1), found an array",
+        ),
+        (
+            "top_level_number",
+            "42".into(),
+            "expected a JSON object (problem format 1), found a number",
+        ),
+        (
+            "unknown_wrench_field",
+            format!(
+                r#"{{"contacts": [{GOOD_CONTACT}], "external_wrench": {{"force": [0, 0, 1], "torq": [0, 0, 0]}}}}"#
+            ),
+            "external_wrench.torq: is not a field",
+        ),
         (
             "trailing",
             format!("{} x", with_top(r#""name": "t""#)),
@@ -562,22 +702,22 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
         (
             "no_contacts",
             r#"{"contacts": [], "external_wrench": {"force": [0, 0, 1]}}"#.into(),
-            "contacts: at least one contact",
+            "contacts: needs at least one entry",
         ),
         (
             "wrong_type",
             with_contact(r#"{"position": "here", "normal": [1, 0, 0], "friction": 0.5}"#),
-            "contacts[1].position: invalid type",
+            "contacts[1].position: expected an array of numbers, found a string",
         ),
         (
             "null_number",
             with_contact(r#"{"position": [0, null, 0], "normal": [1, 0, 0], "friction": 0.5}"#),
-            "contacts[1].position[1]: invalid type: null",
+            "contacts[1].position[1]: expected a number, found null",
         ),
         (
             "short_vector",
             with_contact(r#"{"position": [0, 0, 0], "normal": [1, 0], "friction": 0.5}"#),
-            "contacts[1].normal: invalid length 2",
+            "contacts[1].normal: must have 3 entries, found 2",
         ),
         (
             "long_vector",
@@ -611,7 +751,7 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
         (
             "negative_radius",
             with_top(r#""object": {"shape": "sphere", "center": [0, 0, 0], "radius": -1}"#),
-            "object.radius: must be a positive",
+            "object.radius: must be > 0, got -1",
         ),
         (
             "unknown_shape",
@@ -637,7 +777,7 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
             with_top(
                 r#""object": {"shape": "cylinder", "center": [0, 0, 0], "axis": [0, 0, 0], "radius": 1, "half_height": 1}"#,
             ),
-            "object.axis: must be a non-zero",
+            "object.axis: must be non-zero",
         ),
         (
             "unknown_object_field",
@@ -648,6 +788,7 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
         ),
     ];
     assert!(cases.len() >= 25);
+    let mut wrong = Vec::new();
     for (name, body, expected) in &cases {
         let p = file(d, &format!("{name}.json"), body);
         let r = run(&["solve", p.to_str().unwrap()]);
@@ -668,12 +809,11 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
             "{name}: names the file: {}",
             r.stderr
         );
-        assert!(
-            r.stderr.contains(expected),
-            "{name}: expected {expected:?} in {:?}",
-            r.stderr
-        );
+        if !r.stderr.contains(expected) {
+            wrong.push(format!("{name}: expected {expected:?} in {:?}", r.stderr));
+        }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
     // A directory and a missing file.
     for (arg, expected) in [
         (d.to_str().unwrap().to_string(), "is a directory"),

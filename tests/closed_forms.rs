@@ -6,12 +6,12 @@ mod common;
 use common::*;
 use rand::Rng;
 use screwgrasp::closed_form::{
-    ExpansionError, FrictionBasis, FrictionBasisError, ThirdContactError, analytic_allocation,
-    bracket_axis, expand_wrench, locate_third_contact,
+    AnalyticError, ExpansionError, FrictionBasis, FrictionBasisError, ThirdContactError,
+    analytic_allocation, bracket_axis, expand_wrench, locate_third_contact,
 };
 use screwgrasp::{
     Contact, Matrix3, Matrix6, Real, Rotation3, Screw, Shape, UnitVector3, Vector3, Vector6,
-    tangent_basis,
+    Wrench, tangent_basis,
 };
 
 const CONFIGS: usize = 2000;
@@ -54,7 +54,7 @@ fn section4_expansion_reproduces_the_wrench_and_matches_a_linear_solve() {
     for _ in 0..CONFIGS {
         let (p, n, _) = generic_triple(&mut r);
         let lines = [0, 1, 2].map(|i| Screw::line(p[i], n[i]));
-        let w = Screw::wrench(vec3(&mut r, 20.0), vec3(&mut r, 2.0));
+        let w = Screw::new(vec3(&mut r, 20.0), vec3(&mut r, 2.0));
         let f = expand_wrench(&w, &lines).unwrap();
         let back: Screw = (0..3).map(|i| lines[i].scale_dual(f[i])).sum();
         let coef = f
@@ -107,7 +107,7 @@ fn section4_refuses_coplanar_normals() {
     // The planar tripod: contacts on a circle, normals towards its centre.
     let p: [Vector3; 3] = [0.0f64, 2.1, 4.2].map(|a| Vector3::new(a.cos(), a.sin(), 0.0) * 0.05);
     let lines = p.map(|q| Screw::line(q, UnitVector3::new_normalize(-q)));
-    let w = Screw::wrench(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
+    let w = Screw::new(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
     let e = expand_wrench(&w, &lines).unwrap_err();
     assert!(matches!(e, ExpansionError::DependentResultants { relative, .. } if relative < 1e-15));
     // Just above the threshold it works and is still exact.
@@ -178,7 +178,7 @@ fn section5_friction_forces_restore_equilibrium_and_match_a_linear_solve() {
     let mut r = rng(51);
     for _ in 0..CONFIGS {
         let (p, n, b) = generic_triple(&mut r);
-        let w_t = Screw::wrench(vec3(&mut r, 10.0), vec3(&mut r, 1.0));
+        let w_t = Screw::new(vec3(&mut r, 10.0), vec3(&mut r, 1.0));
         let t = b.friction_forces(&w_t);
         let sum: Screw = (0..3).map(|i| Screw::force_at(t[i], p[i])).sum();
         let tmax = t.iter().map(|v| v.amax()).fold(0.0, Real::max);
@@ -252,9 +252,12 @@ fn section5_reports_every_singular_configuration() {
     ];
     for (p, n, want) in cases {
         assert_eq!(FrictionBasis::new(p, n).unwrap_err(), want, "{p:?}");
-        let w = Screw::wrench(v(0., 0., -1.), v(0., 0., 0.));
+        let w = Screw::new(v(0., 0., -1.), v(0., 0., 0.));
         let contacts = [0, 1, 2].map(|i| Contact::point(p[i], n[i].into_inner(), 0.5).unwrap());
-        assert_eq!(analytic_allocation(&contacts, &w, 0.0).unwrap_err(), want);
+        assert_eq!(
+            analytic_allocation(&contacts, &Wrench::from(w), 0.0).unwrap_err(),
+            AnalyticError::Basis(want)
+        );
     }
     // Rotating a singular configuration keeps it singular, with the same reason.
     let rot = Rotation3::from_euler_angles(0.3, -0.7, 1.1);
@@ -273,8 +276,8 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
         let (p, n, b) = generic_triple(&mut r);
         let mu = r.random_range(0.1..1.0);
         let contacts = [0, 1, 2].map(|i| Contact::point(p[i], n[i].into_inner(), mu).unwrap());
-        let w_ext = Screw::wrench(vec3(&mut r, 20.0), vec3(&mut r, 1.0));
-        let a = analytic_allocation(&contacts, &w_ext, 0.0).unwrap();
+        let w_ext = Screw::new(vec3(&mut r, 20.0), vec3(&mut r, 1.0));
+        let a = analytic_allocation(&contacts, &Wrench::from(w_ext), 0.0).unwrap();
         // Independent: Σ (x_i ν_i + t_i) at p_i + w_ext = 0.
         let mut total = w_ext;
         let w_t = -w_ext

@@ -6,17 +6,17 @@ use std::process::Command;
 
 use assert_cmd::cargo::CommandCargoExt;
 use common::*;
-use screwgrasp::allocate::{Path, Settings, Status, allocate};
+use screwgrasp::allocate::{Allocation, Path, Settings, Task, allocate};
 use screwgrasp::random::{ModelMix, RandomSpec, random_problem};
-use screwgrasp::{Contact, ContactModel, Grasp, MAX_CONTACTS, Real, Screw, Vector3};
+use screwgrasp::{
+    Contact, ContactModel, Grasp, InputErrorKind, MAX_CONTACTS, Real, Vector3, Wrench,
+};
 
-fn solve(grasp: &Grasp, w: &Screw) -> screwgrasp::allocate::Allocation {
-    let a = allocate(grasp, w, &Settings::default()).unwrap();
-    match a.status {
-        Status::Optimal => assert_verified(grasp, w, 0.0, &a, 1e-9, "degenerate"),
-        Status::Infeasible => assert!(certificate_holds(grasp, w, 0.0, &a.escape.unwrap())),
-        Status::SolverFailure => panic!("solver failure: {:?}", a.trouble),
-    }
+/// Solves with the defaults, the answer verified by the independent check.
+fn solve(grasp: &Grasp, w: &Wrench) -> Allocation {
+    let task = Task::default();
+    let a = allocate(grasp, w, &task, &Settings::default()).unwrap();
+    assert_answer(grasp, w, &task, &a, false, "degenerate");
     a
 }
 
@@ -32,25 +32,28 @@ fn all_contacts_at_one_point() {
     let cs = [v(0.0, 0.0, 1.0), v(0.3, 0.0, 1.0), v(0.0, 0.3, 1.0)]
         .map(|n| Contact::point(p, n, 0.5).unwrap());
     let g = Grasp::new(cs.to_vec()).unwrap();
-    let push = Screw::force_at(v(0.1, 0.1, -5.0), p);
-    assert_eq!(solve(&g, &push).status, Status::Optimal);
+    let push = Wrench::force_at(v(0.1, 0.1, -5.0), p);
+    assert!(solve(&g, &push).is_optimal());
     // ... but no torque about the point: infeasible, escaping by the rotation
     // that torque drives, with no solve needed.
-    let twisting = push + Screw::couple(v(0.1, 0.0, 0.0));
+    let twisting = push + Wrench::couple(v(0.1, 0.0, 0.0));
     let a = solve(&g, &twisting);
-    assert_eq!((a.status, a.iterations), (Status::Infeasible, 0));
-    let t = a.escape.unwrap();
+    assert_eq!(
+        (a.status.name(), a.solver.iterations, a.solver.path),
+        ("infeasible", 0, Path::CoincidentContacts)
+    );
+    let t = a.certificate().unwrap().twist;
     assert!(
-        t.moment_at(&p).norm() < 1e-12,
+        t.velocity_at(&p).norm() < 1e-12,
         "a pure rotation about the common point"
     );
-    assert!((t.resultant.normalize() - v(1.0, 0.0, 0.0)).norm() < 1e-12);
+    assert!((t.angular.normalize() - v(1.0, 0.0, 0.0)).norm() < 1e-12);
     // Soft fingers there can take a torque about their normal by torsion.
     let soft = Grasp::new(vec![Contact::soft(p, v(0.0, 0.0, 1.0), 0.5, 0.01).unwrap()]).unwrap();
-    let spin = Screw::force_at(v(0.0, 0.0, -5.0), p) + Screw::couple(v(0.0, 0.0, 0.02));
+    let spin = Wrench::force_at(v(0.0, 0.0, -5.0), p) + Wrench::couple(v(0.0, 0.0, 0.02));
     let a = solve(&soft, &spin);
-    assert_eq!(a.status, Status::Optimal);
-    assert!((a.contacts[0].torsion + 0.02).abs() < 1e-9);
+    assert!(a.is_optimal());
+    assert!((a.contacts()[0].torsion + 0.02).abs() < 1e-9);
 }
 
 #[test]
@@ -67,23 +70,19 @@ fn collinear_contacts() {
         })
         .collect();
     let g = Grasp::new(cs).unwrap();
-    let a = solve(&g, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.01, 0.0, 0.0)));
-    assert_eq!(a.status, Status::Infeasible);
-    let t = a.escape.unwrap();
+    let a = solve(&g, &Wrench::new(v(0.0, 0.0, -1.0), v(0.01, 0.0, 0.0)));
+    let t = a.certificate().expect("infeasible").twist;
     assert!(
-        t.resultant.normalize().x.abs() > 1.0 - 1e-6,
+        t.angular.normalize().x.abs() > 1.0 - 1e-6,
         "escape by rotating about the line: {t:?}"
     );
     // Without torque about the line they hold the load.
-    assert_eq!(
-        solve(&g, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0))).status,
-        Status::Optimal
-    );
+    assert!(solve(&g, &Wrench::new(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0))).is_optimal());
     // Three collinear contacts: the screw path's basis does not exist, and says why.
     let three = Grasp::new(g.contacts()[..3].to_vec()).unwrap();
-    let a = solve(&three, &Screw::wrench(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0)));
+    let a = solve(&three, &Wrench::new(v(0.0, 0.0, -1.0), v(0.0, 0.0, 0.0)));
     assert_eq!(
-        a.path.fallback().map(|f| f.code()),
+        a.solver.path.fallback().map(|f| f.code()),
         Some("collinear_contacts")
     );
 }
@@ -99,22 +98,28 @@ fn zero_load_needs_exactly_zero_force() {
         3,
     )
     .unwrap();
-    let a = solve(&p.grasp, &Screw::ZERO);
+    let a = solve(&p.grasp, &Wrench::ZERO);
     assert_eq!(
-        (a.status, a.path, a.iterations),
-        (Status::Optimal, Path::ZeroLoad, 0)
+        (a.status.name(), a.solver.path, a.solver.iterations),
+        ("optimal", Path::ZeroLoad, 0)
     );
     assert!(
-        a.contacts
+        a.contacts()
             .iter()
             .all(|c| c.force == Vector3::zeros() && c.torsion == 0.0)
     );
-    assert_eq!(a.objective_value, Some(0.0));
+    assert_eq!(a.objective_value(), Some(0.0));
     // A lower bound makes it a real problem again.
     let mut cs = p.grasp.contacts().to_vec();
     cs[0].min_normal_force = 1.0;
-    let a = allocate(&Grasp::new(cs).unwrap(), &Screw::ZERO, &Settings::default()).unwrap();
-    assert_ne!(a.path, Path::ZeroLoad);
+    let a = allocate(
+        &Grasp::new(cs).unwrap(),
+        &Wrench::ZERO,
+        &Task::default(),
+        &Settings::default(),
+    )
+    .unwrap();
+    assert_ne!(a.solver.path, Path::ZeroLoad);
 }
 
 #[test]
@@ -144,16 +149,14 @@ fn no_friction_anywhere() {
         solve(&p.grasp, &p.external),
         solve(&frictionless, &p.external),
     );
-    assert_eq!(a.status, b.status);
-    if a.status == Status::Optimal {
+    assert_eq!(a.status.name(), b.status.name());
+    if let (Some(x), Some(y)) = (a.objective_value(), b.objective_value()) {
+        assert!((x - y).abs() <= 1e-7 * y);
+        // No tangential force at all: exactly zero, not rounding error.
         assert!(
-            (a.objective_value.unwrap() - b.objective_value.unwrap()).abs()
-                <= 1e-7 * b.objective_value.unwrap()
-        );
-        assert!(
-            a.contacts
+            a.contacts()
                 .iter()
-                .all(|c| c.tangential_force.norm() <= 1e-12 * c.force.norm().max(1.0))
+                .all(|c| c.tangential_force == Vector3::zeros())
         );
     }
 }
@@ -163,21 +166,22 @@ fn a_single_contact() {
     let c = Contact::point(v(0.0, 0.0, -0.05), v(0.0, 0.0, 1.0), 0.5).unwrap();
     let g = Grasp::new(vec![c]).unwrap();
     // A push through the contact, inside its cone: held.
-    let a = solve(&g, &Screw::force_at(v(1.0, 0.0, -4.0), c.position));
-    assert_eq!(a.status, Status::Optimal);
-    assert!((a.contacts[0].normal_force - 4.0).abs() < 1e-9);
+    let a = solve(&g, &Wrench::force_at(v(1.0, 0.0, -4.0), c.position));
+    assert!(a.is_optimal());
+    assert!((a.contacts()[0].normal_force - 4.0).abs() < 1e-9);
     // Outside the cone, or off its line of action: not.
+    let name = |w: Wrench| solve(&g, &w).status.name();
     assert_eq!(
-        solve(&g, &Screw::force_at(v(3.0, 0.0, -4.0), c.position)).status,
-        Status::Infeasible
+        name(Wrench::force_at(v(3.0, 0.0, -4.0), c.position)),
+        "infeasible"
     );
     assert_eq!(
-        solve(&g, &Screw::wrench(v(0.0, 0.0, -4.0), v(0.0, 0.0, 0.0))).status,
-        Status::Optimal
+        name(Wrench::new(v(0.0, 0.0, -4.0), v(0.0, 0.0, 0.0))),
+        "optimal"
     );
     assert_eq!(
-        solve(&g, &Screw::wrench(v(0.0, 0.0, -4.0), v(0.1, 0.0, 0.0))).status,
-        Status::Infeasible
+        name(Wrench::new(v(0.0, 0.0, -4.0), v(0.1, 0.0, 0.0))),
+        "infeasible"
     );
 }
 
@@ -193,8 +197,8 @@ fn a_thousand_contacts() {
     )
     .unwrap();
     let a = solve(&p.grasp, &p.external);
-    assert_eq!(a.status, Status::Optimal);
-    assert_eq!(a.contacts.len(), 1000);
+    assert!(a.is_optimal());
+    assert_eq!(a.contacts().len(), 1000);
 }
 
 #[test]
@@ -202,8 +206,17 @@ fn too_many_contacts_are_refused() {
     let c = Contact::point(v(0.0, 0.0, 0.0), v(0.0, 0.0, 1.0), 0.5).unwrap();
     let e = Grasp::new(vec![c; MAX_CONTACTS + 1]).unwrap_err();
     assert_eq!(e.field, "contacts");
-    assert!(e.problem.contains("exceed the limit"));
-    assert!(Grasp::new(Vec::new()).is_err());
+    assert_eq!(
+        e.kind,
+        InputErrorKind::TooMany {
+            count: MAX_CONTACTS + 1,
+            limit: MAX_CONTACTS
+        }
+    );
+    assert_eq!(
+        Grasp::new(Vec::new()).unwrap_err().kind,
+        InputErrorKind::Empty
+    );
 }
 
 fn bin() -> Command {
@@ -241,7 +254,7 @@ fn huge_files_are_refused_without_reading_them() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("contacts: 1000000 contacts exceed the limit of 100000"),
+        err.contains("contacts: has 1000000 entries, more than the limit of 100000"),
         "{err}"
     );
     assert_eq!(err.lines().count(), 1);
@@ -324,7 +337,10 @@ fn memory_grows_linearly_with_the_contacts() {
             .unwrap();
         assert!(ok.success());
         let Some(kib) = peak_rss_kib(&out.join("problem_000000.json")) else {
-            eprintln!("python3 is not available: peak memory not measured");
+            skipped(
+                "memory_grows_linearly_with_the_contacts",
+                "python3 is not available",
+            );
             return;
         };
         peaks.push(kib);

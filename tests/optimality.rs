@@ -10,10 +10,10 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use common::*;
 use rand::Rng;
 use screwgrasp::allocate::{
-    Objective, PathChoice, ReusableAllocator, Settings, Status, allocate, compare_with_analytic,
+    Objective, PathChoice, ReusableAllocator, Settings, Task, allocate, compare_with_analytic,
 };
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{ContactModel, Grasp, Matrix6, Real, Screw, Vector3, Vector6};
+use screwgrasp::{ContactModel, Grasp, Matrix6, Real, Screw, Vector3, Vector6, Wrench};
 
 /// Any orthonormal tangent pair: written here, not the library's.
 fn tangents(n: &Vector3) -> (Vector3, Vector3) {
@@ -32,7 +32,7 @@ fn tangents(n: &Vector3) -> (Vector3, Vector3) {
 /// about the origin, bounds rows, and for min_max_normal an epigraph `z`.
 fn primal(
     grasp: &Grasp,
-    w: &Screw,
+    w: &Wrench,
     objective: Objective,
 ) -> (
     CscMatrix<Real>,
@@ -42,12 +42,12 @@ fn primal(
 ) {
     let mut rows: Vec<Vec<(usize, Real)>> = vec![Vec::new(); 6];
     let mut b = vec![
-        -w.resultant.x,
-        -w.resultant.y,
-        -w.resultant.z,
-        -w.moment.x,
-        -w.moment.y,
-        -w.moment.z,
+        -w.force.x,
+        -w.force.y,
+        -w.force.z,
+        -w.torque.x,
+        -w.torque.y,
+        -w.torque.z,
     ];
     let mut cones = vec![SupportedConeT::ZeroConeT(6)];
     let mut c = Vec::new();
@@ -207,17 +207,17 @@ fn the_optimum_equals_the_value_of_an_independently_built_dual() {
         let a = allocate(
             &p.grasp,
             &p.external,
-            &Settings::default().with_objective(objective),
+            &Task::new(objective),
+            &Settings::default(),
         )
         .unwrap();
-        if a.status != Status::Optimal {
+        let Some(obj) = a.objective_value() else {
             continue;
-        }
+        };
         let (pa, pb, pc, pk) = primal(&p.grasp, &p.external, objective);
         let Some(d) = dual_value(&pa, &pb, &pc, &pk) else {
             continue;
         };
-        let obj = a.objective_value.unwrap();
         assert!(
             (obj - d).abs() <= 1e-6 * obj.abs().max(1e-9),
             "seed {seed} {objective}: optimum {obj} vs dual {d}"
@@ -239,10 +239,16 @@ fn brute_force_cannot_beat_the_three_contact_optimum() {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, 7000 + seed).unwrap();
-        let a = allocate(&p.grasp, &p.external, &Settings::default()).unwrap();
-        if a.status != Status::Optimal {
+        let a = allocate(
+            &p.grasp,
+            &p.external,
+            &Task::default(),
+            &Settings::default(),
+        )
+        .unwrap();
+        let Some(opt) = a.objective_value() else {
             continue;
-        }
+        };
         let cs = p.grasp.contacts();
         let mu: Vec<Real> = cs.iter().map(|c| c.model.friction()).collect();
         // t(n): the unique tangential forces for normal forces n, by a 6×6 solve.
@@ -267,7 +273,6 @@ fn brute_force_cannot_beat_the_three_contact_optimum() {
             let x: Vector6 = lu * w;
             (0..3).all(|i| n[i] >= 0.0 && x[2 * i].hypot(x[2 * i + 1]) <= mu[i] * n[i])
         };
-        let opt = a.objective_value.unwrap();
         let reach = 3.0 * opt.max(1e-6);
         let mut best = Real::INFINITY;
         let mut best_n = [0.0; 3];
@@ -336,19 +341,25 @@ fn the_analytic_allocation_never_beats_the_optimum_and_section5_agrees_with_it()
         };
         let p = random_problem(&spec, 9000 + seed).unwrap();
         for path in [PathChoice::Auto, PathChoice::General] {
-            let a = allocate(&p.grasp, &p.external, &Settings::default().with_path(path)).unwrap();
+            let a = allocate(
+                &p.grasp,
+                &p.external,
+                &Task::default(),
+                &Settings::default().with_path(path),
+            )
+            .unwrap();
             let Some(Ok(cmp)) = compare_with_analytic(&p.grasp, &p.external, 0.0, &a) else {
                 continue;
             };
-            if a.status != Status::Optimal {
+            if !a.is_optimal() {
                 assert!(cmp.optimum_check.is_none() && cmp.saving.is_none());
                 continue;
             }
             let fscale = a
-                .contacts
+                .contacts()
                 .iter()
                 .map(|c| c.force.norm())
-                .fold(p.external.resultant.norm(), Real::max);
+                .fold(p.external.force.norm(), Real::max);
             let check = cmp.optimum_check.unwrap();
             assert!(
                 check <= 1e-9 * fscale,
@@ -379,8 +390,14 @@ fn the_analytic_allocation_never_beats_the_optimum_and_section5_agrees_with_it()
         1,
     )
     .unwrap();
-    let a = allocate(&four.grasp, &Screw::ZERO, &Settings::default()).unwrap();
-    assert!(compare_with_analytic(&four.grasp, &Screw::ZERO, 0.0, &a).is_none());
+    let a = allocate(
+        &four.grasp,
+        &Wrench::ZERO,
+        &Task::default(),
+        &Settings::default(),
+    )
+    .unwrap();
+    assert!(compare_with_analytic(&four.grasp, &Wrench::ZERO, 0.0, &a).is_none());
     assert!(checked > 500, "{checked}");
 }
 
@@ -397,25 +414,25 @@ fn the_reusable_allocator_gives_what_fresh_solves_give() {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, 11_000 + seed).unwrap();
-        let settings = Settings::default().with_objective(objective);
-        let mut reuse = ReusableAllocator::new(p.grasp.clone(), settings).unwrap();
+        let (task, settings) = (Task::new(objective), Settings::default());
+        let mut reuse = ReusableAllocator::new(p.grasp.clone(), task, settings).unwrap();
         for step in 0..15 {
             let w = p.external
-                + Screw::wrench(vec3(&mut r, 3.0), vec3(&mut r, 0.1)) * (step as Real / 15.0);
-            let fresh = allocate(&p.grasp, &w, &settings).unwrap();
+                + Wrench::new(vec3(&mut r, 3.0), vec3(&mut r, 0.1)) * (step as Real / 15.0);
+            let fresh = allocate(&p.grasp, &w, &task, &settings).unwrap();
             let again = reuse.solve(&w).unwrap();
-            assert_eq!(fresh.status, again.status, "seed {seed} step {step}");
-            assert_eq!(fresh.path, again.path);
-            if fresh.status == Status::Optimal {
-                let (x, y) = (
-                    fresh.objective_value.unwrap(),
-                    again.objective_value.unwrap(),
-                );
+            assert_eq!(
+                fresh.status.name(),
+                again.status.name(),
+                "seed {seed} step {step}"
+            );
+            assert_eq!(fresh.solver.path, again.solver.path);
+            assert_answer(&p.grasp, &w, &task, &again, false, "reused");
+            if let (Some(x), Some(y)) = (fresh.objective_value(), again.objective_value()) {
                 assert!(
                     (x - y).abs() <= 1e-7 * x.abs().max(1e-12),
                     "seed {seed} step {step}: {x} vs {y}"
                 );
-                assert_verified(&p.grasp, &w, 0.0, &again, 1e-9, "reused");
             }
         }
         // One build for the whole grasp, a few as the screened support moves.
@@ -433,14 +450,14 @@ fn the_reusable_allocator_gives_what_fresh_solves_give() {
         }
         let moved = Grasp::new(moved).unwrap();
         let kept = reuse.update_grasp(moved.clone()).unwrap();
-        let fresh = allocate(&moved, &p.external, &settings).unwrap();
+        let fresh = allocate(&moved, &p.external, &task, &settings).unwrap();
         let again = reuse.solve(&p.external).unwrap();
-        assert_eq!(fresh.status, again.status, "seed {seed} after the update");
-        if fresh.status == Status::Optimal {
-            let (x, y) = (
-                fresh.objective_value.unwrap(),
-                again.objective_value.unwrap(),
-            );
+        assert_eq!(
+            fresh.status.name(),
+            again.status.name(),
+            "seed {seed} after the update"
+        );
+        if let (Some(x), Some(y)) = (fresh.objective_value(), again.objective_value()) {
             assert!(
                 (x - y).abs() <= 1e-7 * x.abs().max(1e-12),
                 "seed {seed} after the update: {x} vs {y}"
@@ -461,8 +478,11 @@ fn the_reusable_allocator_gives_what_fresh_solves_give() {
                 .update_grasp(Grasp::new(changed.clone()).unwrap())
                 .unwrap()
         );
-        let fresh = allocate(&Grasp::new(changed).unwrap(), &p.external, &settings).unwrap();
-        assert_eq!(fresh.status, reuse.solve(&p.external).unwrap().status);
+        let fresh = allocate(&Grasp::new(changed).unwrap(), &p.external, &task, &settings).unwrap();
+        assert_eq!(
+            fresh.status.name(),
+            reuse.solve(&p.external).unwrap().status.name()
+        );
     }
 }
 
@@ -478,27 +498,27 @@ fn screening_answers_large_grasps_from_their_support() {
         };
         let p = random_problem(&spec, 12_000 + seed).unwrap();
         for objective in [Objective::MinNormalSum, Objective::MinMaxNormal] {
-            let settings = Settings::default().with_objective(objective);
-            let mut reuse = ReusableAllocator::new(p.grasp.clone(), settings).unwrap();
+            let (task, settings) = (Task::new(objective), Settings::default());
+            let mut reuse = ReusableAllocator::new(p.grasp.clone(), task, settings).unwrap();
             let mut optimal = 0;
             for step in 0..30 {
                 let a = step as Real * 0.01;
                 let w = p.external
-                    + Screw::wrench(Vector3::new(a.cos(), a.sin(), 0.0) * 0.3, Vector3::zeros());
-                let fresh = allocate(&p.grasp, &w, &settings).unwrap();
+                    + Wrench::new(Vector3::new(a.cos(), a.sin(), 0.0) * 0.3, Vector3::zeros());
+                let fresh = allocate(&p.grasp, &w, &task, &settings).unwrap();
                 let again = reuse.solve(&w).unwrap();
-                assert_eq!(fresh.status, again.status, "seed {seed} step {step}");
-                if fresh.status == Status::Optimal {
+                assert_eq!(
+                    fresh.status.name(),
+                    again.status.name(),
+                    "seed {seed} step {step}"
+                );
+                if let (Some(x), Some(y)) = (fresh.objective_value(), again.objective_value()) {
                     optimal += 1;
-                    let (x, y) = (
-                        fresh.objective_value.unwrap(),
-                        again.objective_value.unwrap(),
-                    );
                     assert!(
                         (x - y).abs() <= 1e-7 * x.abs(),
                         "seed {seed} {objective} step {step}: {x} vs {y}"
                     );
-                    assert_verified(&p.grasp, &w, 0.0, &again, 1e-9, "screened");
+                    assert_verified(&p.grasp, &w, &task, &again, 1e-9, "screened");
                 }
             }
             if optimal == 30 && objective == Objective::MinNormalSum {

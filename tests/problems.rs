@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use screwgrasp::allocate::{
-    Objective, Path, Status, allocate, force_closure, min_friction_for_closure,
+    Allocation, Objective, Path, Settings, allocate, force_closure, min_friction_for_closure,
 };
 use screwgrasp::closed_form::locate_third_contact;
 use screwgrasp::problem::Problem;
@@ -17,18 +17,10 @@ fn load(name: &str) -> Problem {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn solve(p: &Problem) -> screwgrasp::allocate::Allocation {
-    let a = allocate(&p.grasp, &p.external, &p.settings).unwrap();
-    if a.status == Status::Optimal {
-        assert_verified(
-            &p.grasp,
-            &p.external,
-            p.settings.friction_margin,
-            &a,
-            1e-9,
-            "bundled problem",
-        );
-    }
+/// Solves with the defaults, the answer verified by the independent check.
+fn solve(p: &Problem) -> Allocation {
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    assert_answer(&p.grasp, &p.external, &p.task, &a, false, "bundled problem");
     a
 }
 
@@ -54,9 +46,9 @@ fn every_bundled_problem_is_valid_and_named() {
 fn the_generic_tripod_takes_the_screw_path_and_saves_on_the_analytic_allocation() {
     let p = load("tripod_sphere");
     let a = solve(&p);
-    assert_eq!((a.status, a.path), (Status::Optimal, Path::Screw));
+    assert_eq!((a.status.name(), a.solver.path), ("optimal", Path::Screw));
     // Friction is the binding constraint at every finger.
-    assert!(a.contacts.iter().all(|c| c.friction_usage > 0.999));
+    assert!(a.contacts().iter().all(|c| c.friction_usage > 0.999));
     let cmp = screwgrasp::allocate::compare_with_analytic(&p.grasp, &p.external, 0.0, &a)
         .unwrap()
         .unwrap();
@@ -66,9 +58,9 @@ fn the_generic_tripod_takes_the_screw_path_and_saves_on_the_analytic_allocation(
 #[test]
 fn the_planar_tripod_falls_back_to_the_general_path() {
     let a = solve(&load("planar_tripod"));
-    assert_eq!(a.status, Status::Optimal);
+    assert!(a.is_optimal());
     assert_eq!(
-        a.path.fallback().map(|f| f.code()),
+        a.solver.path.fallback().map(|f| f.code()),
         Some("coplanar_normals")
     );
 }
@@ -77,8 +69,8 @@ fn the_planar_tripod_falls_back_to_the_general_path() {
 fn the_soft_jaws_hold_the_torque_by_torsion() {
     let p = load("parallel_jaw_soft");
     let a = solve(&p);
-    assert_eq!(a.status, Status::Optimal);
-    let torsion: Real = a.contacts.iter().map(|c| c.torsion.abs()).sum();
+    assert!(a.is_optimal());
+    let torsion: Real = a.contacts().iter().map(|c| c.torsion.abs()).sum();
     assert!(
         torsion > 1e-3,
         "torsion carries the torque about the jaw axis: {torsion}"
@@ -94,34 +86,29 @@ fn the_box_the_bottle_and_the_feet_are_held() {
     ] {
         let a = solve(&load(name));
         assert_eq!(
-            (a.status, a.path),
-            (Status::Optimal, Path::General),
+            (a.status.name(), a.solver.path),
+            ("optimal", Path::General),
             "{name}"
         );
     }
     let p = load("quadruped_ground");
-    assert_eq!(p.settings.objective, Objective::MinMaxNormal);
+    assert_eq!(p.task.objective, Objective::MinMaxNormal);
     let a = solve(&p);
-    assert_eq!(a.status, Status::Optimal);
+    assert!(a.is_optimal());
     assert!(
-        a.contacts.iter().all(|c| c.normal_force > 1.0),
+        a.contacts().iter().all(|c| c.normal_force > 1.0),
         "every foot carries load"
     );
     // The largest foot force is at least a quarter of the weight.
-    assert!(a.objective_value.unwrap() >= 196.2 / 4.0);
+    assert!(a.objective_value().unwrap() >= 196.2 / 4.0);
 }
 
 #[test]
 fn the_heavy_ball_is_proven_infeasible() {
     let p = load("heavy_infeasible");
     let a = solve(&p);
-    assert_eq!(a.status, Status::Infeasible);
-    assert!(certificate_holds(
-        &p.grasp,
-        &p.external,
-        0.0,
-        &a.escape.unwrap()
-    ));
+    let c = a.certificate().expect("infeasible");
+    assert!(certificate_holds(&p.grasp, &p.external, 0.0, &c.twist));
 }
 
 #[test]
@@ -134,9 +121,10 @@ fn seven_frictionless_contacts_are_form_closure() {
             .all(|c| c.model == screwgrasp::ContactModel::Frictionless)
     );
     assert_eq!(p.grasp.len(), 7);
-    let fc = force_closure(&p.grasp);
+    let s = Settings::default();
+    let fc = force_closure(&p.grasp, &s);
     assert!(fc.is_force_closure && fc.rank == 6, "{fc:?}");
-    assert_eq!(min_friction_for_closure(&p.grasp), Some(0.0));
+    assert_eq!(min_friction_for_closure(&p.grasp, &s), Some(0.0));
 }
 
 #[test]
@@ -144,8 +132,12 @@ fn millimetres_and_metres_give_the_same_grasp_to_the_same_relative_accuracy() {
     let base = solve(&load("tripod_sphere"));
     for (name, force) in [("tripod_millimetres", 1e-3), ("tripod_metres", 1e4)] {
         let a = solve(&load(name));
-        assert_eq!((a.status, a.path), (Status::Optimal, Path::Screw), "{name}");
-        for (x, y) in base.contacts.iter().zip(&a.contacts) {
+        assert_eq!(
+            (a.status.name(), a.solver.path),
+            ("optimal", Path::Screw),
+            "{name}"
+        );
+        for (x, y) in base.contacts().iter().zip(a.contacts()) {
             assert!(
                 (x.normal_force * force - y.normal_force).abs() <= 1e-9 * y.normal_force,
                 "{name}"
@@ -163,29 +155,30 @@ fn the_locate_example_finds_two_force_closure_places() {
     assert_eq!(t.candidates.len(), 2);
     for c in &t.candidates {
         let third = Contact::point(c.position, c.normal.into_inner(), 0.6).unwrap();
-        assert!(force_closure(&Grasp::new(vec![cs[0], cs[1], third]).unwrap()).is_force_closure);
+        let grasp = Grasp::new(vec![cs[0], cs[1], third]).unwrap();
+        assert!(force_closure(&grasp, &Settings::default()).is_force_closure);
     }
 }
 
 #[test]
 fn the_objectives_differ_as_they_should() {
-    let values: Vec<(Objective, screwgrasp::allocate::Allocation)> =
+    let values: Vec<(Objective, Allocation)> =
         ["min_normal_sum", "min_max_normal", "min_force_norm"]
             .iter()
             .map(|o| {
                 let p = load(&format!("objective_{o}"));
-                (p.settings.objective, solve(&p))
+                (p.task.objective, solve(&p))
             })
             .collect();
-    let sum = |a: &screwgrasp::allocate::Allocation| a.normal_sum().unwrap();
-    let max = |a: &screwgrasp::allocate::Allocation| {
-        a.contacts
+    let sum = |a: &Allocation| a.normal_sum().unwrap();
+    let max = |a: &Allocation| {
+        a.contacts()
             .iter()
             .map(|c| c.normal_force)
             .fold(0.0, Real::max)
     };
-    let sq = |a: &screwgrasp::allocate::Allocation| {
-        a.contacts
+    let sq = |a: &Allocation| {
+        a.contacts()
             .iter()
             .map(|c| c.force.norm_squared())
             .sum::<Real>()

@@ -14,9 +14,9 @@ mod common;
 
 use common::*;
 use proptest::prelude::*;
-use screwgrasp::allocate::{Objective, Settings, Status, allocate};
+use screwgrasp::allocate::{Objective, Settings, Task, allocate};
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Contact, Grasp, Real, Screw, Vector3};
+use screwgrasp::{Contact, Grasp, Real, Vector3, Wrench};
 
 fn cases() -> u32 {
     std::env::var("PROPTEST_CASES")
@@ -35,7 +35,7 @@ fn scaled_problem(
     mu_max: Real,
     kind: usize,
     bounds: bool,
-) -> (Grasp, Screw) {
+) -> (Grasp, Wrench) {
     let spec = RandomSpec {
         contacts,
         shape: ShapeKind::ALL[kind % 4],
@@ -59,23 +59,18 @@ fn scaled_problem(
     )
 }
 
-/// The verdict of one solve, checked independently; the status.
-fn check(grasp: &Grasp, w: &Screw, settings: &Settings) -> Status {
-    let a = allocate(grasp, w, settings).unwrap();
-    match a.status {
-        Status::Optimal => {
-            assert_verified(grasp, w, settings.friction_margin, &a, 1e-9, "proptest")
-        }
-        Status::Infeasible => {
-            let t = a.escape.expect("infeasible answers carry their twist");
-            assert!(
-                certificate_holds(grasp, w, settings.friction_margin, &t),
-                "certificate refused: {grasp:?} {w:?}"
-            );
-        }
-        Status::SolverFailure => {}
-    }
-    a.status
+/// The verdict of one solve, checked independently; the status's name.
+fn check(grasp: &Grasp, w: &Wrench, task: &Task) -> &'static str {
+    let a = allocate(grasp, w, task, &Settings::default()).unwrap();
+    assert_answer(
+        grasp,
+        w,
+        task,
+        &a,
+        true,
+        &format!("proptest {grasp:?} {w:?}"),
+    );
+    a.status.name()
 }
 
 proptest! {
@@ -85,15 +80,15 @@ proptest! {
     fn wide_ranges(seed in 0u64..1_000_000, contacts in 1usize..=40, l in -4.0f64..=2.0, f in -3.0f64..=5.0,
                    mu_max in 0.0f64..=5.0, kind in 0usize..16, bounds: bool, objective in 0usize..3, margin in 0.0f64..0.5) {
         let (grasp, w) = scaled_problem(seed, contacts, l, f, mu_max, kind, bounds);
-        let settings = Settings::default().with_objective(Objective::ALL[objective]).with_friction_margin(margin);
-        check(&grasp, &w, &settings);
+        let task = Task::new(Objective::ALL[objective]).with_friction_margin(margin);
+        check(&grasp, &w, &task);
     }
 
     #[test]
     fn many_contacts(seed in 0u64..1_000_000, contacts in 41usize..=200, l in -4.0f64..=2.0, f in -3.0f64..=5.0, kind in 0usize..16) {
         let (grasp, w) = scaled_problem(seed, contacts, l, f, 1.0, kind, false);
-        let status = check(&grasp, &w, &Settings::default());
-        prop_assert_ne!(status, Status::SolverFailure);
+        let status = check(&grasp, &w, &Task::default());
+        prop_assert_ne!(status, "solver_failure");
     }
 
     #[test]
@@ -108,7 +103,7 @@ proptest! {
             cs.push(c);
         }
         let grasp = Grasp::new(cs).unwrap();
-        check(&grasp, &w, &Settings::default());
+        check(&grasp, &w, &Task::default());
     }
 
     #[test]
@@ -125,11 +120,11 @@ proptest! {
             })
             .collect();
         let grasp = Grasp::new(cs).unwrap();
-        let w = Screw::wrench(Vector3::new(side, 0.3 * side, up * 50.0), Vector3::zeros());
-        let status = check(&grasp, &w, &Settings::default());
+        let w = Wrench::new(Vector3::new(side, 0.3 * side, up * 50.0), Vector3::zeros());
+        let status = check(&grasp, &w, &Task::default());
         if up > 0.0 {
             // Everything pushes up: an upward load cannot be held.
-            prop_assert_eq!(status, Status::Infeasible);
+            prop_assert_eq!(status, "infeasible");
         }
     }
 }
@@ -143,8 +138,8 @@ fn the_boundary_is_sharp() {
     for (weight, n_max) in [(10.0, 25.0), (1e-3, 4e-3), (1e4, 3e4)] {
         let need: Real = weight / (2.0 * n_max);
         for (mu, expect) in [
-            (need * (1.0 - 1e-5), Status::Infeasible),
-            (need * (1.0 + 1e-5), Status::Optimal),
+            (need * (1.0 - 1e-5), "infeasible"),
+            (need * (1.0 + 1e-5), "optimal"),
         ] {
             let cs = [1.0, -1.0].map(|s| {
                 Contact::point(
@@ -157,9 +152,9 @@ fn the_boundary_is_sharp() {
                 .unwrap()
             });
             let grasp = Grasp::new(cs.to_vec()).unwrap();
-            let w = Screw::wrench(Vector3::new(0.0, 0.0, -weight), Vector3::zeros());
+            let w = Wrench::new(Vector3::new(0.0, 0.0, -weight), Vector3::zeros());
             assert_eq!(
-                check(&grasp, &w, &Settings::default()),
+                check(&grasp, &w, &Task::default()),
                 expect,
                 "weight {weight}, μ {mu} against {need}"
             );

@@ -3,6 +3,8 @@
 //! headless Chromium, every problem in the table with the numbers that
 //! `solve --json` gives.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -159,16 +161,17 @@ fn report_writes_a_self_contained_page_with_the_solved_numbers() {
         let v: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
         assert_eq!(row[2], v["status"], "{file} status");
         assert_eq!(row[3], v["solver"]["path"], "{file} path");
+        assert_eq!(row[4], v["solver"]["engine"], "{file} engine");
         assert_eq!(
-            row[4],
+            row[5],
             v["solver"]["iterations"].to_string(),
             "{file} iterations"
         );
-        assert_eq!(row[6], v["objective"], "{file} objective");
+        assert_eq!(row[7], v["objective"], "{file} objective");
         assert!(
-            close(&row[7], &v["objective_value"]),
+            close(&row[8], &v["objective_value"]),
             "{file}: value {} vs {}",
-            row[7],
+            row[8],
             v["objective_value"]
         );
         let sum: serde_json::Value = v["contacts"].as_array().filter(|c| !c.is_empty()).map_or(
@@ -181,26 +184,27 @@ fn report_writes_a_self_contained_page_with_the_solved_numbers() {
             },
         );
         assert!(
-            close(&row[8], &sum),
+            close(&row[9], &sum),
             "{file}: normal sum {} vs {sum}",
-            row[8]
+            row[9]
         );
         match v.get("analytic") {
             Some(a) if a["status"] == "ok" => assert!(
-                close(&row[9], &a["normal_sum"]),
+                close(&row[10], &a["normal_sum"]),
                 "{file}: analytic {}",
-                row[9]
+                row[10]
             ),
-            Some(a) => assert_eq!(row[9], a["status"]),
-            None => assert_eq!(row[9], "–"),
+            Some(a) => assert_eq!(row[10], a["status"]),
+            None => assert_eq!(row[10], "–"),
         }
     }
 
     // Rendered in headless Chromium: no console errors; a screenshot kept.
     let shot = out.join("report.png");
     let Some(console) = render(&out.join("report.html"), &shot) else {
-        eprintln!(
-            "SKIPPED: Chromium is not installed (apt-get install chromium); the HTML was not rendered"
+        common::skipped(
+            "report rendering",
+            "Chromium is not installed (apt-get install chromium); the HTML was not rendered",
         );
         return;
     };

@@ -1,11 +1,12 @@
 //! The optimum beside the analytic allocation, for three contacts.
 
-use super::types::{Allocation, Status};
-use crate::closed_form::{AnalyticAllocation, FrictionBasisError, analytic_allocation};
+use super::solution::Allocation;
+use crate::closed_form::{AnalyticAllocation, AnalyticError, analytic_allocation};
 use crate::contact::Contact;
 use crate::grasp::Grasp;
 use crate::math::Real;
-use crate::screw::{Screw, Wrench};
+use crate::screw::Screw;
+use crate::spatial::Wrench;
 
 /// What the cone program's optimum gains over the paper's closed forms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,27 +35,27 @@ pub fn compare_with_analytic(
     external: &Wrench,
     friction_margin: Real,
     allocation: &Allocation,
-) -> Option<Result<AnalyticComparison, FrictionBasisError>> {
+) -> Option<Result<AnalyticComparison, AnalyticError>> {
     let &[c0, c1, c2] = grasp.contacts() else {
         return None;
     };
     let contacts: [Contact; 3] = [c0, c1, c2];
     Some(
         analytic_allocation(&contacts, external, friction_margin).map(|analytic| {
-            let optimal = allocation.status == Status::Optimal && allocation.contacts.len() == 3;
-            let optimum_normal_sum =
-                optimal.then(|| allocation.contacts.iter().map(|c| c.normal_force).sum());
+            let forces = allocation.contacts();
+            let optimal = forces.len() == 3;
+            let optimum_normal_sum = optimal.then(|| forces.iter().map(|c| c.normal_force).sum());
             let saving = optimum_normal_sum
                 .map(|opt: Real| (analytic.normal_sum - opt) / analytic.normal_sum);
             let optimum_check = optimal.then(|| {
-                let w_t = (0..3).fold(-*external, |w, i| {
-                    let c = &allocation.contacts[i];
+                let w_t = (0..3).fold(-Screw::from(*external), |w, i| {
+                    let c = &forces[i];
                     w - contacts[i].normal_line() * c.normal_force
                         - Screw::couple(contacts[i].normal.into_inner() * c.torsion)
                 });
                 let t = analytic.basis.friction_forces(&w_t);
                 (0..3)
-                    .map(|i| (t[i] - allocation.contacts[i].tangential_force).norm())
+                    .map(|i| (t[i] - forces[i].tangential_force).norm())
                     .fold(0.0, Real::max)
             });
             AnalyticComparison {

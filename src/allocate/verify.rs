@@ -1,29 +1,36 @@
-//! Independent checks of an answer, from the returned forces alone.
+//! Independent checks of an answer, from the returned SI forces alone.
 //!
 //! The solver's own residuals are not trusted: before an allocation is
 //! called `optimal`, its SI forces are put back into the physics (the
 //! equilibrium and every cone and bound, exactly as the problem format
 //! states them), and before it is called `infeasible`, the escape twist is
 //! checked to be a certificate by the power argument of
-//! [`check_certificate`].
+//! [`check_certificate`]. Both measure against the problem's own scales
+//! ([`crate::scaled::length_scale`], [`crate::scaled::force_scale`]).
 
-use super::model::{BOUND_CAP, Scaling};
-use super::polish::{Frame, Local, polish, to_si};
-use super::solve::Verdict;
-use super::types::{Settings, SolverTrouble, Twist};
-use crate::error::InputError;
+use super::solution::ContactForce;
 use crate::grasp::Grasp;
-use crate::math::{Real, Vector3, in_range3};
-use crate::screw::Wrench;
+use crate::math::Real;
+use crate::scaled::{force_scale, length_scale};
+use crate::spatial::{Twist, Wrench};
 
 /// The largest equilibrium residual an `optimal` answer may have, relative
 /// to the problem's force scale (forces) and force scale times length
-/// scale (torques); see [`ForceCheck`].
+/// scale (torques); see [`ForceCheck`]. Two orders of magnitude above what
+/// the polish leaves (about 1e-15), two below what any engine's
+/// tolerances would leave unpolished.
 pub const EQUILIBRIUM_TOL: Real = 1e-9;
 
 /// The largest cone or bound violation an `optimal` answer may have,
-/// relative to the force scale.
+/// relative to the force scale (as [`EQUILIBRIUM_TOL`]).
 pub const CONE_TOL: Real = 1e-9;
+
+/// A contact's least power per newton of normal force may fall this far
+/// below zero, relative to the twist's speed at the contacts, and count as
+/// zero: stopping the motion would then need forces beyond 1e9 times the
+/// load. The certificate's sum must also exceed zero by this fraction of
+/// its terms' magnitudes.
+pub const CERTIFICATE_TOL: Real = 1e-9;
 
 /// What [`check_forces`] found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,9 +44,10 @@ pub struct ForceCheck {
     pub equilibrium: Real,
     /// The worst cone, bound or tangency violation over the force scale.
     pub cone: Real,
-    /// The force scale (N): the largest of the load and the contact forces.
+    /// The force scale (N): the problem's, or the largest contact force if
+    /// larger.
     pub force_scale: Real,
-    /// The length scale (m): the contacts' spread about their centroid.
+    /// The length scale (m): the problem's.
     pub length_scale: Real,
 }
 
@@ -55,56 +63,43 @@ impl ForceCheck {
     }
 }
 
-/// Checks an external wrench: every component 0 or finite with magnitude
-/// from [`crate::math::MIN_MAGNITUDE`] to [`crate::math::MAX_MAGNITUDE`]; errors name `external_wrench.force` or `.torque`.
-pub fn validate_wrench(w: &Wrench) -> Result<(), InputError> {
-    if !in_range3(&w.resultant) {
-        return Err(InputError::new(
-            "external_wrench.force",
-            crate::math::RANGE3,
-        ));
-    }
-    if !in_range3(&w.moment) {
-        return Err(InputError::new(
-            "external_wrench.torque",
-            crate::math::RANGE3,
-        ));
-    }
-    Ok(())
+fn finite_or_inf(x: Real) -> Real {
+    if x.is_nan() { Real::INFINITY } else { x }
 }
 
-/// Checks forces `(n_i, t_i, τ_i)` (N, N, N·m) against equilibrium with
-/// `external` and every contact's cone (friction reduced by
-/// `friction_margin`) and bounds.
+/// Checks contact forces (N, N·m; one per contact, in order) against
+/// equilibrium with `external` (the world's wrench, N and N·m about the
+/// origin) and every contact's cone (friction reduced by `friction_margin`)
+/// and bounds. Only `normal_force`, `tangential_force` and `torsion` are
+/// read; `force` and `friction_usage` are the caller's to keep consistent.
 pub fn check_forces(
     grasp: &Grasp,
     external: &Wrench,
     friction_margin: Real,
-    forces: &[(Real, Vector3, Real)],
+    forces: &[ContactForce],
 ) -> ForceCheck {
-    let (center, _) = grasp.center_and_length();
-    let length = super::model::length_scale(grasp, external);
-    let keep = 1.0 - friction_margin;
-    let mut f_sum = external.resultant;
-    let mut m_sum = external.moment_at(&center);
+    let center = grasp.centroid();
+    let length = length_scale(grasp, external);
+    let mut f_sum = external.force;
+    let mut m_sum = external.torque_at(&center);
     let mut worst_force: Real = 0.0;
-    for (c, (n, t, tau)) in grasp.contacts().iter().zip(forces) {
+    for (c, x) in grasp.contacts().iter().zip(forces) {
         let nu = c.normal.into_inner();
-        let f = nu * *n + t;
+        let f = nu * x.normal_force + x.tangential_force;
         worst_force = worst_force.max(f.norm());
         f_sum += f;
-        m_sum += (c.position - center).cross(&f) + nu * *tau;
+        m_sum += (c.position - center).cross(&f) + nu * x.torsion;
     }
-    let force_scale = super::model::force_scale(grasp, external, &center, length).max(worst_force);
-    let mut cone: Real = 0.0;
-    if forces.len() != grasp.len() {
-        cone = Real::INFINITY;
-    }
-    for (c, (n, t, tau)) in grasp.contacts().iter().zip(forces) {
+    let force_scale = force_scale(grasp, external, &center, length).max(worst_force);
+    let mut cone: Real = if forces.len() == grasp.len() {
+        0.0
+    } else {
+        Real::INFINITY
+    };
+    for (c, x) in grasp.contacts().iter().zip(forces) {
         let nu = c.normal.into_inner();
-        let (n, tn, tau) = (*n, t.norm(), *tau);
-        let mu = keep * c.model.friction();
-        let gamma = keep * c.model.torsional_friction();
+        let (n, tn, tau) = (x.normal_force, x.tangential_force.norm(), x.torsion);
+        let (mu, gamma) = c.model.limits(friction_margin);
         // Components the model forbids count directly (torsion over L);
         // the allowed ones give the cone's demand, which must not exceed
         // n. Its excess is in normal-force units; a tangential error is μ'
@@ -124,83 +119,23 @@ pub fn check_forces(
         let over = forbidden.max((demand2.sqrt() - n).max(0.0) * mu.max(1.0));
         let below = (c.min_normal_force - n).max(0.0).max(-n);
         let above = c.max_normal_force.map_or(0.0, |hi| (n - hi).max(0.0));
-        let tangency = t.dot(&nu).abs();
+        let tangency = x.tangential_force.dot(&nu).abs();
         let v = over.max(below).max(above).max(tangency) / force_scale;
-        cone = cone.max(if v.is_nan() { Real::INFINITY } else { v });
+        cone = cone.max(finite_or_inf(v));
     }
     let equilibrium = (f_sum.amax() / force_scale).max(m_sum.amax() / (force_scale * length));
     let residual = forces
         .iter()
         .zip(grasp.contacts())
-        .map(|((n, t, tau), c)| c.wrench(*n, t, *tau))
+        .map(|(x, c)| c.wrench(x.normal_force, &x.tangential_force, x.torsion))
         .fold(*external, |a, b| a + b)
-        .to_vector6()
         .amax();
     ForceCheck {
-        residual: if residual.is_nan() {
-            Real::INFINITY
-        } else {
-            residual
-        },
-        equilibrium: if equilibrium.is_nan() {
-            Real::INFINITY
-        } else {
-            equilibrium
-        },
+        residual: finite_or_inf(residual),
+        equilibrium: finite_or_inf(equilibrium),
         cone,
         force_scale,
         length_scale: length,
-    }
-}
-
-/// The verdict on a solver's solution, given as each contact's scaled local
-/// variables: polished, turned into SI forces, and checked.
-pub(crate) fn finish(
-    grasp: &Grasp,
-    external: &Wrench,
-    settings: &Settings,
-    scaling: &Scaling,
-    mut locals: Vec<Local>,
-) -> Verdict {
-    // An answer that leans on a bound capped at BOUND_CAP may be the cap's,
-    // not the problem's: refused.
-    let capped = grasp.contacts().iter().zip(&locals).any(|(c, v)| {
-        c.max_normal_force
-            .is_some_and(|hi| hi / scaling.force > BOUND_CAP)
-            && v[0] >= 0.5 * BOUND_CAP
-    });
-    if capped {
-        return Verdict::Trouble(SolverTrouble::UnverifiedSolution { violation: 1.0 });
-    }
-    let frames = Frame::all(grasp, settings, scaling);
-    polish(&frames, scaling.scaled_wrench(external), &mut locals);
-    let raw = to_si(&frames, scaling, &locals);
-    let check = check_forces(grasp, external, settings.friction_margin, &raw);
-    if check.passes() {
-        Verdict::Optimal {
-            contacts: super::model::contact_forces(grasp, &raw, settings, scaling),
-            residual: check.residual,
-        }
-    } else {
-        Verdict::Trouble(SolverTrouble::UnverifiedSolution {
-            violation: check.worst(),
-        })
-    }
-}
-
-/// The verdict on a claimed infeasibility with its escape twist (if one
-/// could be read off the solver's certificate).
-pub(crate) fn verdict_for_twist(
-    grasp: &Grasp,
-    external: &Wrench,
-    friction_margin: Real,
-    twist: Option<Twist>,
-) -> Verdict {
-    match twist {
-        Some(t) if check_certificate(grasp, external, friction_margin, &t) => {
-            Verdict::Infeasible(t)
-        }
-        _ => Verdict::Trouble(SolverTrouble::UnverifiedInfeasibility),
     }
 }
 
@@ -211,57 +146,53 @@ pub(crate) fn verdict_for_twist(
 /// the least power contact `i` can do per newton of normal force is
 /// `c_i = ν_i · g_i − ‖(μ'_i g_t, γ'_i ν_i · ω)‖` (`g_t` the tangential part
 /// of `g_i`, `μ' = (1 − s) μ`, `γ' = (1 − s) γ`), so over its normal-force
-/// range it does at least `min_i = n_lo c_i` (if `c_i ≥ 0`) or `n_hi c_i`.
-/// Equilibrium needs the contacts' power to be `−[w_ext | T]`; if
-/// `Σ min_i + [w_ext | T] > 0` that is impossible. (Usually the load does
+/// range it does at least `n_lo c_i` (if `c_i ≥ 0`) or `n_hi c_i`.
+/// Equilibrium needs the contacts' power to be `−w_ext · T`; if
+/// `Σ_i least_i + w_ext · T > 0` that is impossible. (Usually the load does
 /// positive power along `T`; with lower force bounds the fingers' least
 /// push alone can be what no admissible force can balance.)
 ///
 /// A contact with `c_i < 0` and no upper bound could do unbounded negative
-/// power; `c_i` within `1e-9` of the twist's size at the contacts (the
-/// largest of `|g_i| + γ'_i |ω|` and `|ω|` times the contacts' spread)
-/// below zero is
-/// taken as zero (holding the object would need forces beyond 1e9 times
-/// the load), and the sum must exceed zero by `1e-9` of the terms'
-/// magnitudes.
+/// power; `c_i` within [`CERTIFICATE_TOL`] of the twist's speed scale
+/// below zero is taken as zero. The speed scale is the largest of
+/// `|g_i| + γ'_i |ω|` over the contacts and `|ω| L`, with `L` the
+/// problem's length scale (also for contacts that all coincide). The sum
+/// must exceed zero by [`CERTIFICATE_TOL`] of the terms' magnitudes.
 pub fn check_certificate(
     grasp: &Grasp,
     external: &Wrench,
     friction_margin: Real,
     twist: &Twist,
 ) -> bool {
-    let keep = 1.0 - friction_margin;
-    let (center, length) = grasp.center_and_length();
-    let omega = twist.resultant;
-    let v_c = twist.moment_at(&center);
-    let speeds: Vec<(Vector3, Real)> = grasp
+    // Velocities and torques are taken about the centroid: the same numbers
+    // as about the origin, with less cancellation for grasps far from it.
+    let center = grasp.centroid();
+    let length = length_scale(grasp, external);
+    let omega = twist.angular;
+    let v_c = twist.velocity_at(&center);
+    let mut speed = omega.norm() * length;
+    let contacts: Vec<(Real, Real)> = grasp
         .contacts()
         .iter()
         .map(|c| {
-            (
-                v_c + omega.cross(&(c.position - center)),
-                c.normal.dot(&omega),
-            )
+            let g = v_c + omega.cross(&(c.position - center));
+            let nu = c.normal.into_inner();
+            let gn = nu.dot(&g);
+            let gt = (g - nu * gn).norm();
+            let (mu, gamma) = c.model.limits(friction_margin);
+            speed = speed.max(g.norm() + gamma * omega.norm());
+            (gn, (mu * gt).hypot(gamma * nu.dot(&omega)))
         })
         .collect();
-    let g_scale = speeds
-        .iter()
-        .map(|(g, _)| g.norm())
-        .fold(omega.norm() * length, Real::max);
-    let p_ext = external.resultant.dot(&v_c) + external.moment_at(&center).dot(&omega);
-    if !(g_scale > 0.0 && p_ext.is_finite()) {
+    let p_ext = external.force.dot(&v_c) + external.torque_at(&center).dot(&omega);
+    if !(speed > 0.0 && p_ext.is_finite()) {
         return false;
     }
     let mut total = p_ext;
     let mut magnitude = p_ext.abs();
-    for (c, (g, spin)) in grasp.contacts().iter().zip(&speeds) {
-        let nu = c.normal.into_inner();
-        let gn = nu.dot(g);
-        let gt = (g - nu * gn).norm();
-        let mu = keep * c.model.friction();
-        let gamma = keep * c.model.torsional_friction();
-        let mut ci = gn - (mu * gt).hypot(gamma * spin);
-        if ci < 0.0 && ci >= -1e-9 * g_scale {
+    for (c, (gn, slip)) in grasp.contacts().iter().zip(contacts) {
+        let mut ci = gn - slip;
+        if ci < 0.0 && ci >= -CERTIFICATE_TOL * speed {
             ci = 0.0;
         }
         let least = if ci >= 0.0 {
@@ -275,5 +206,5 @@ pub fn check_certificate(
         total += least;
         magnitude += least.abs();
     }
-    total > 1e-9 * magnitude && total.is_finite()
+    total > CERTIFICATE_TOL * magnitude && total.is_finite()
 }

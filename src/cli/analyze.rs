@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{force_closure, min_friction_for_closure};
+use screwgrasp::allocate::{Settings, force_closure, min_friction_for_closure};
 use screwgrasp::closed_form::{FrictionBasis, expand_wrench};
 use screwgrasp::problem::Problem;
-use screwgrasp::{Real, Screw};
+use screwgrasp::{Real, Screw, grasp_matrix};
 use serde::Serialize;
 
 use super::table::{num, vec3};
@@ -83,7 +83,7 @@ fn closed_form(p: &Problem) -> Option<ClosedFormOut> {
     };
     let cs = [a, b, c];
     let lines = cs.map(|c| c.normal_line());
-    let multipliers = expand_wrench(&-p.external, &lines)
+    let multipliers = expand_wrench(&-Screw::from(p.external), &lines)
         .ok()
         .map(|f| f.iter().map(|d| [d.re, d.du]).collect());
     Some(
@@ -126,8 +126,9 @@ fn closed_form(p: &Problem) -> Option<ClosedFormOut> {
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let p = read_problem(&args.file)?;
-    let gm = p.grasp.grasp_matrix();
-    let fc = force_closure(&p.grasp);
+    let settings = Settings::default();
+    let gm = grasp_matrix(&p.grasp);
+    let fc = force_closure(&p.grasp, &settings);
     let analysis = AnalysisOut {
         name: p.name.clone(),
         contacts: p.grasp.len(),
@@ -141,7 +142,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             is_force_closure: fc.is_force_closure,
             margin: fc.margin,
         },
-        min_friction_for_closure: min_friction_for_closure(&p.grasp),
+        min_friction_for_closure: min_friction_for_closure(&p.grasp, &settings),
         closed_form: closed_form(&p),
     };
     let mut out = Out::new();

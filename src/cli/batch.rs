@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use screwgrasp::allocate::{Status, allocate};
+use screwgrasp::allocate::{Settings, Status, allocate};
 use screwgrasp::problem::{MAX_FILE_BYTES, Problem, SolutionOut};
 use serde::Serialize;
 
@@ -97,12 +97,17 @@ fn solve(file: &str, line: Option<usize>, problem: Result<Problem, String>) -> (
         Ok(p) => p,
         Err(e) => return invalid(e),
     };
-    match allocate(&problem.grasp, &problem.external, &problem.settings) {
+    match allocate(
+        &problem.grasp,
+        &problem.external,
+        &problem.task,
+        &Settings::default(),
+    ) {
         Ok(a) => {
             let kind = match a.status {
-                Status::Optimal => Kind::Optimal,
-                Status::Infeasible => Kind::Infeasible,
-                Status::SolverFailure => Kind::SolverFailure,
+                Status::Optimal(_) => Kind::Optimal,
+                Status::Infeasible(_) => Kind::Infeasible,
+                Status::SolverFailure(_) => Kind::SolverFailure,
             };
             let s = Solved {
                 file,
@@ -321,8 +326,9 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let secs = start.elapsed().as_secs_f64();
     let _ = writeln!(
         std::io::stderr(),
-        "screwgrasp batch: {total} problems in {secs:.2} s ({:.0}/s, {jobs} threads): {} optimal, {} infeasible, {} solver_failure, {} invalid",
+        "screwgrasp batch: {total} problems in {secs:.2} s ({:.0}/s, {jobs} thread{}): {} optimal, {} infeasible, {} solver_failure, {} invalid",
         total as f64 / secs.max(1e-9),
+        if jobs == 1 { "" } else { "s" },
         counts[Kind::Optimal as usize],
         counts[Kind::Infeasible as usize],
         counts[Kind::SolverFailure as usize],

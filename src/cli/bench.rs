@@ -4,7 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use screwgrasp::Real;
-use screwgrasp::allocate::{Allocation, allocate};
+use screwgrasp::allocate::{Allocation, Settings, allocate};
 use screwgrasp::problem::Problem;
 use serde::Serialize;
 
@@ -56,7 +56,8 @@ pub fn time_runs<T>(repeat: u32, mut f: impl FnMut() -> T) -> (Real, Real, T) {
 
 /// Times the allocation of `problem` with [`time_runs`].
 pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
-    let solve = || allocate(&problem.grasp, &problem.external, &problem.settings);
+    let settings = Settings::default();
+    let solve = || allocate(&problem.grasp, &problem.external, &problem.task, &settings);
     let (median_s, min_s, last) = time_runs(repeat, solve);
     let allocation = last.map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))?;
     Ok(Timing {
@@ -82,13 +83,16 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     for file in &args.files {
         let problem = read_problem(file)?;
         let t = time_problem(&problem, file, args.repeat)?;
+        // Seconds to the nanosecond: the clock's resolution, and what a
+        // reader can use (not 0.00025071800000000003).
+        let ns = |s: Real| (s * 1e9).round() / 1e9;
         let line = BenchLine {
             file: shown(file),
             repeat: args.repeat,
-            median_s: t.median_s,
-            min_s: t.min_s,
-            iterations: t.allocation.iterations,
-            path: t.allocation.path.name(),
+            median_s: ns(t.median_s),
+            min_s: ns(t.min_s),
+            iterations: t.allocation.solver.iterations,
+            path: t.allocation.solver.path.name(),
             status: t.allocation.status.name(),
         };
         out.line(serde_json::to_string(&line).map_err(|e| Failure::Internal(e.to_string()))?)?;

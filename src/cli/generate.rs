@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use clap::ValueEnum;
-use screwgrasp::allocate::Settings;
+use screwgrasp::allocate::Task;
 use screwgrasp::problem::Problem;
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
 
@@ -103,7 +103,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             name: Some(format!("random {} contacts, seed {seed}", args.contacts)),
             grasp: p.grasp,
             external: p.external,
-            settings: Settings::default().with_objective(args.objective.into()),
+            task: Task::new(args.objective.into()),
             object: Some(p.shape),
         };
         let json = problem.to_json();

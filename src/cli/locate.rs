@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::force_closure;
+use screwgrasp::allocate::{Settings, force_closure};
 use screwgrasp::closed_form::{ThirdContactError, bracket_axis, locate_third_contact};
-use screwgrasp::{Contact, Grasp, Real};
+use screwgrasp::{Contact, ContactModel, Grasp, Real};
 use serde::Serialize;
 
 use super::table::{num, vec3};
@@ -43,10 +43,22 @@ struct CandidateOut {
 
 #[derive(Serialize)]
 struct LocateOut {
-    /// `ok`, `parallel_wrenches` or `axis_misses_object`.
+    /// `ok`, `parallel_wrenches`, `coincident_lines` or `axis_misses_object`.
     outcome: &'static str,
     axis: Option<AxisOut>,
     candidates: Vec<CandidateOut>,
+}
+
+/// A contact model in words, for the explanation line.
+fn finger_model(m: &ContactModel) -> String {
+    match m {
+        ContactModel::Frictionless => "frictionless".to_string(),
+        ContactModel::Point { friction } => format!("a point contact with μ = {friction}"),
+        ContactModel::Soft {
+            friction,
+            torsional_friction,
+        } => format!("soft with μ = {friction}, γ = {torsional_friction} m"),
+    }
 }
 
 fn a3(v: &screwgrasp::Vector3) -> [Real; 3] {
@@ -78,7 +90,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
                 .map(|c| {
                     let closes = Contact::new(c.position, c.normal.into_inner(), finger)
                         .and_then(|third| Grasp::new(vec![cs[0], cs[1], third]))
-                        .map(|g| force_closure(&g).is_force_closure)
+                        .map(|g| force_closure(&g, &Settings::default()).is_force_closure)
                         .unwrap_or(false);
                     CandidateOut {
                         position: a3(&c.position),
@@ -103,6 +115,11 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             axis: None,
             candidates: Vec::new(),
         },
+        Err(ThirdContactError::CoincidentLines) => LocateOut {
+            outcome: "coincident_lines",
+            axis: None,
+            candidates: Vec::new(),
+        },
         Err(ThirdContactError::AxisMissesObject) => LocateOut {
             outcome: "axis_misses_object",
             axis: bracket_axis(&f1, &f2).ok().map(|(_, a)| AxisOut {
@@ -123,16 +140,29 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     }
     out.line(format!("  file   {file}"))?;
     out.line(format!("  object {}", shape.name()))?;
-    match &result.axis {
-        Some(a) => out.line(format!(
+    match (&result.axis, result.outcome) {
+        (Some(a), _) => out.line(format!(
             "  axis of [F1, F2]: through {} m along {}",
             vec3(&a.point.into()),
             vec3(&a.direction.into())
         ))?,
-        None => out.line("  the first two contact forces are parallel: their lines have no common perpendicular, so [F1, F2] has no axis")?,
+        (None, "coincident_lines") => out.line("  the first two contact forces act along one line: [F1, F2] vanishes, so it has no axis (any line crossing theirs at right angles would do)")?,
+        (None, _) => out.line("  the first two contact forces are parallel: their lines have no common perpendicular, so [F1, F2] has no axis")?,
     }
     if result.outcome == "axis_misses_object" {
         out.line("  the axis misses the object: no third contact along it")?;
+    }
+    if !result.candidates.is_empty() {
+        out.line(
+            "  candidates are where the axis meets the surface. \"friction needed\" is the least",
+        )?;
+        out.line(
+            "  μ at which a push along the axis stays in that contact's cone (tan of its angle",
+        )?;
+        out.line(format!(
+            "  to the normal); \"force closure\" judges the whole grasp, the third finger {}",
+            finger_model(&finger)
+        ))?;
     }
     for (i, c) in result.candidates.iter().enumerate() {
         out.line(format!("  candidate {i}"))?;

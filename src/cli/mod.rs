@@ -15,7 +15,7 @@ use std::fmt;
 use std::io::{self, Write};
 
 use clap::{Parser, Subcommand, ValueEnum};
-use screwgrasp::allocate::{Objective, PathChoice};
+use screwgrasp::allocate::{EngineChoice, Objective, PathChoice};
 use screwgrasp::problem::{FileError, Problem};
 
 /// How the tool ended.
@@ -83,6 +83,8 @@ impl fmt::Display for Failure {
 }
 
 impl From<FileError> for Failure {
+    /// The file's first error (a command that reports every error, such
+    /// as `validate`, reads [`FileError::lines`] itself).
     fn from(e: FileError) -> Failure {
         Failure::Input(e.to_string())
     }
@@ -176,6 +178,25 @@ impl From<PathArg> for PathChoice {
             PathArg::Auto => PathChoice::Auto,
             PathArg::Screw => PathChoice::Screw,
             PathArg::General => PathChoice::General,
+        }
+    }
+}
+
+/// A solver on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EngineArg {
+    /// Our own interior-point method where it applies, clarabel otherwise
+    /// and as the fallback.
+    Auto,
+    /// clarabel alone.
+    Clarabel,
+}
+
+impl From<EngineArg> for EngineChoice {
+    fn from(e: EngineArg) -> EngineChoice {
+        match e {
+            EngineArg::Auto => EngineChoice::Auto,
+            EngineArg::Clarabel => EngineChoice::Clarabel,
         }
     }
 }

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{Allocation, Status, allocate};
+use screwgrasp::allocate::{AllocateError, Allocation, Settings, Status, allocate};
 use screwgrasp::problem::{Problem, SolutionOut};
 
-use super::{Exit, Failure, ObjectiveArg, Out, PathArg, read_problem, shown, table};
+use super::{EngineArg, Exit, Failure, ObjectiveArg, Out, PathArg, read_problem, shown, table};
 
 /// Solve one problem file: the smallest contact forces that hold the object.
 #[derive(clap::Args, Debug)]
@@ -24,6 +24,17 @@ pub struct Args {
     /// Which formulation to use.
     #[arg(long, value_enum, default_value = "auto")]
     path: PathArg,
+    /// Which solver to use.
+    #[arg(long, value_enum, default_value = "auto")]
+    engine: EngineArg,
+}
+
+/// The solver choices of the command line.
+#[derive(Clone, Copy, Debug)]
+pub struct Choices {
+    pub objective: Option<ObjectiveArg>,
+    pub path: PathArg,
+    pub engine: EngineArg,
 }
 
 /// Allocates a problem with the given overrides; a refused `--path screw`
@@ -31,25 +42,32 @@ pub struct Args {
 pub fn solve_problem(
     problem: &Problem,
     file: &std::path::Path,
-    objective: Option<ObjectiveArg>,
-    path: PathArg,
+    choices: Choices,
 ) -> Result<Allocation, Failure> {
-    let mut settings = problem.settings.with_path(path.into());
-    if let Some(o) = objective {
-        settings = settings.with_objective(o.into());
+    let settings = Settings::default()
+        .with_path(choices.path.into())
+        .with_engine(choices.engine.into());
+    let mut task = problem.task;
+    if let Some(o) = choices.objective {
+        task.objective = o.into();
     }
-    allocate(&problem.grasp, &problem.external, &settings).map_err(|e| {
-        if e.field == "path" {
-            Failure::Input(format!("{}: --path screw: {}", shown(file), e.problem))
-        } else {
-            Failure::Input(format!("{}: {e}", shown(file)))
-        }
+    allocate(&problem.grasp, &problem.external, &task, &settings).map_err(|e| match e {
+        AllocateError::ScrewPathUnavailable(reason) => Failure::Input(format!(
+            "{}: --path screw: the screw path does not apply to this grasp: {reason}",
+            shown(file)
+        )),
+        AllocateError::Input(e) => Failure::Input(format!("{}: {e}", shown(file))),
     })
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let problem = read_problem(&args.file)?;
-    let a = solve_problem(&problem, &args.file, args.objective, args.path)?;
+    let choices = Choices {
+        objective: args.objective,
+        path: args.path,
+        engine: args.engine,
+    };
+    let a = solve_problem(&problem, &args.file, choices)?;
     let solution = SolutionOut::new(&problem, &a);
     let mut out = Out::new();
     if args.json {
@@ -61,7 +79,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     }
     out.flush()?;
     Ok(match a.status {
-        Status::SolverFailure => Exit::SolverFailure,
+        Status::SolverFailure(_) => Exit::SolverFailure,
         _ => Exit::Done,
     })
 }

@@ -1,6 +1,6 @@
 //! Readable text for people: the solution table and number formatting.
 
-use screwgrasp::allocate::{Allocation, Status};
+use screwgrasp::allocate::{Allocation, Engine, Objective, Status};
 use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{Real, Vector3};
 
@@ -49,6 +49,24 @@ pub fn seconds(s: Real) -> String {
     }
 }
 
+/// What the objective line should add: the linear objectives' optimum sits
+/// on the friction limits, which reads like a mistake unless said.
+fn objective_note(problem: &Problem, objective: Objective) -> Option<String> {
+    let margin = problem.task.friction_margin;
+    match (objective, margin > 0.0) {
+        (Objective::MinForceNorm, _) => None,
+        (_, false) => Some(
+            "the least squeeze that holds: loaded contacts use all their friction, idle ones none; friction_margin adds a safety factor"
+                .to_string(),
+        ),
+        (_, true) => Some(format!(
+            "friction limits used at {}% of their value (friction_margin {})",
+            num(100.0 * (1.0 - margin)),
+            num(margin)
+        )),
+    }
+}
+
 /// The `solve` table.
 pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) -> Vec<String> {
     let mut lines = Vec::new();
@@ -56,28 +74,36 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
         lines.push(name.clone());
     }
     lines.push(format!("  file       {file}"));
-    let path = match a.path.fallback() {
-        Some(f) => format!("{} path ({})", a.path.name(), f),
-        None => format!("{} path", a.path.name()),
+    let path = match a.solver.path.fallback() {
+        Some(f) => format!("{} path ({})", a.solver.path.name(), f),
+        None => format!("{} path", a.solver.path.name()),
     };
-    lines.push(format!("  status     {} ({path})", a.status));
-    let unit = if a.objective == screwgrasp::allocate::Objective::MinForceNorm {
-        "N²"
-    } else {
-        "N"
+    let engine = match a.solver.engine {
+        Engine::Structured => ", our interior-point method",
+        Engine::Clarabel => ", clarabel",
+        Engine::None => "",
     };
-    match a.objective_value {
-        Some(v) => lines.push(format!("  objective  {} = {} {unit}", a.objective, num(v))),
+    lines.push(format!("  status     {} ({path}{engine})", a.status));
+    match a.objective_value() {
+        Some(v) => lines.push(format!(
+            "  objective  {} = {} {}",
+            a.objective,
+            num(v),
+            a.objective.unit()
+        )),
         None => lines.push(format!("  objective  {}", a.objective)),
     }
-    match a.status {
-        Status::Optimal => {
+    if let Some(note) = objective_note(problem, a.objective).filter(|_| a.is_optimal()) {
+        lines.push(format!("             {note}"));
+    }
+    match &a.status {
+        Status::Optimal(optimum) => {
             lines.push(String::new());
             lines.push(format!(
                 "  {:>7}  {:>12}  {:>14}  {:>13}  friction used",
                 "contact", "normal [N]", "tangential [N]", "torsion [N·m]"
             ));
-            for (i, c) in a.contacts.iter().enumerate() {
+            for (i, c) in optimum.contacts.iter().enumerate() {
                 lines.push(format!(
                     "  {:>7}  {:>12}  {:>14}  {:>13}  {}",
                     i,
@@ -87,27 +113,32 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                     bar(c.friction_usage)
                 ));
             }
-            let total: Real = a.contacts.iter().map(|c| c.normal_force).sum();
+            let total: Real = optimum.contacts.iter().map(|c| c.normal_force).sum();
             lines.push(format!("  {:>7}  {:>12}", "total", num(total)));
         }
-        Status::Infeasible => {
-            if let Some(t) = a.escape {
-                lines.push(String::new());
-                lines.push(
-                    "  no admissible contact forces hold the object; it escapes along the twist"
-                        .to_string(),
-                );
-                lines.push(format!(
-                    "    angular velocity    {} rad/s",
-                    vec3(&t.resultant)
-                ));
-                lines.push(format!("    velocity at origin  {} m/s", vec3(&t.moment)));
-            }
+        Status::Infeasible(certificate) => {
+            let t = certificate.twist;
+            lines.push(String::new());
+            lines.push(
+                "  no admissible contact forces hold the object. Proof: along this twist the load"
+                    .to_string(),
+            );
+            lines.push(
+                "  puts in more power than every admissible contact force can take out (a"
+                    .to_string(),
+            );
+            lines.push(
+                "  certificate of infeasibility, not a prediction of how the object moves)"
+                    .to_string(),
+            );
+            lines.push(format!(
+                "    angular velocity    {} rad/s",
+                vec3(&t.angular)
+            ));
+            lines.push(format!("    velocity at origin  {} m/s", vec3(&t.linear)));
         }
-        Status::SolverFailure => {
-            if let Some(t) = a.trouble {
-                lines.push(format!("  trouble    {t}"));
-            }
+        Status::SolverFailure(t) => {
+            lines.push(format!("  trouble    {t}"));
         }
     }
     if let Some(an) = &s.analytic {
@@ -116,7 +147,17 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
             let sum = an.normal_sum.unwrap_or(Real::NAN);
             let saving = a
                 .normal_sum()
-                .map(|opt| format!(", the optimum saves {:.1}%", 100.0 * (sum - opt) / sum))
+                .map(|opt| {
+                    let by = if problem.task.friction_margin > 0.0 {
+                        "using friction up to the margin"
+                    } else {
+                        "using friction to its limit"
+                    };
+                    format!(
+                        "; the optimum needs {:.1}% less, {by}",
+                        100.0 * (sum - opt) / sum
+                    )
+                })
                 .unwrap_or_default();
             lines.push(format!(
                 "  analytic allocation (paper's closed forms): normal sum {} N{saving}",
@@ -168,12 +209,12 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
     }
     lines.push(String::new());
     let residual = a
-        .residual
-        .map(|r| format!("residual {r:.1e}   "))
+        .optimum()
+        .map(|o| format!("residual {:.1e}   ", o.residual))
         .unwrap_or_default();
     lines.push(format!(
         "  {residual}iterations {}   solve time {}",
-        a.iterations,
+        a.solver.iterations,
         seconds(s.solver.solve_time_s)
     ));
     lines

@@ -4,8 +4,8 @@ use screwgrasp::problem::Problem;
 
 use super::{Exit, Failure, Out, shown};
 
-/// Check problem files: prints `FILE: ok` or `FILE: <what is wrong>` for
-/// each, on stdout; exits 2 if any is invalid.
+/// Check problem files: prints `FILE: ok`, or `FILE: <what is wrong>` once
+/// for every error in the file, on stdout; exits 2 if any is invalid.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  screwgrasp validate problems/*.json")]
 pub struct Args {
@@ -21,7 +21,9 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         match Problem::from_file(file) {
             Ok(_) => out.line(format!("{}: ok", shown(file)))?,
             Err(e) => {
-                out.line(e)?;
+                for line in e.lines() {
+                    out.line(line)?;
+                }
                 exit = Exit::InvalidInput;
             }
         }

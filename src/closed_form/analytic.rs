@@ -1,6 +1,6 @@
-//! The analytic allocation for three contacts (NOTES.md, "How the pieces
-//! fit"): what the closed forms alone assign, and what the cone program's
-//! optimum is compared against.
+//! The analytic allocation for three contacts (the crate root's "How the
+//! pieces fit"): what the closed forms alone assign, and what the cone
+//! program's optimum is compared against.
 //!
 //! 1. §4 expands `W = −w_ext` over the unit normal lines `N_i = (ν_i ; p_i ×
 //!    ν_i)`: `W = Σ (x_i + ε y_i) N_i`. The real parts `x_i` are the analytic
@@ -9,12 +9,36 @@
 //!    force at each contact through the bi-orthogonal basis.
 //! 3. Each contact's friction usage says whether that allocation would slip.
 
-use crate::closed_form::expansion::expand_wrench;
+use crate::closed_form::expansion::{ExpansionError, expand_wrench};
 use crate::closed_form::friction::{FrictionBasis, FrictionBasisError};
 use crate::contact::Contact;
 use crate::dual::Dual;
 use crate::math::{Real, Vector3};
-use crate::screw::{Screw, Wrench};
+use crate::screw::Screw;
+use crate::spatial::Wrench;
+
+/// Why the analytic allocation does not exist.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum AnalyticError {
+    /// The §5 basis does not exist.
+    #[error("{0}")]
+    Basis(FrictionBasisError),
+    /// The §4 expansion does not exist (`Re G` vanishes). The basis check
+    /// refuses coplanar normals first, so this is reached only where the
+    /// two tests' thresholds disagree.
+    #[error("{0}")]
+    Expansion(ExpansionError),
+}
+
+impl AnalyticError {
+    /// The reason as the `analytic.status` string of the problem format.
+    pub fn code(&self) -> &'static str {
+        match self {
+            AnalyticError::Basis(e) => e.code(),
+            AnalyticError::Expansion(_) => "coplanar_normals",
+        }
+    }
+}
 
 /// The analytic allocation of three contacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,18 +65,18 @@ pub struct AnalyticAllocation {
 /// friction usage measured against the limits reduced by `friction_margin`.
 ///
 /// Fails with the singular configuration that prevents a closed form
-/// ([`FrictionBasisError`]; coplanar normals stop §4 and §5 alike).
+/// ([`AnalyticError`]; coplanar normals stop §4 and §5 alike).
 /// Torsion is not used: a soft finger is treated here as a point contact.
 pub fn analytic_allocation(
     contacts: &[Contact; 3],
     external: &Wrench,
     friction_margin: Real,
-) -> Result<AnalyticAllocation, FrictionBasisError> {
-    let basis = FrictionBasis::new(contacts.map(|c| c.position), contacts.map(|c| c.normal))?;
+) -> Result<AnalyticAllocation, AnalyticError> {
+    let basis = FrictionBasis::new(contacts.map(|c| c.position), contacts.map(|c| c.normal))
+        .map_err(AnalyticError::Basis)?;
     let lines = contacts.map(|c| c.normal_line());
-    let w = -*external;
-    let dual_multipliers =
-        expand_wrench(&w, &lines).map_err(|_| FrictionBasisError::CoplanarNormals)?;
+    let w = -Screw::from(*external);
+    let dual_multipliers = expand_wrench(&w, &lines).map_err(AnalyticError::Expansion)?;
     let normal_forces = dual_multipliers.map(|f| f.re);
     let w_t = w - (0..3).map(|i| lines[i] * normal_forces[i]).sum::<Screw>();
     let tangential_forces = basis.friction_forces(&w_t);

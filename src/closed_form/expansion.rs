@@ -13,7 +13,7 @@
 //! `y_i` about it, and `Re(G) = ν1 · (ν2 × ν3)`: the expansion does not
 //! exist when the three normals are coplanar.
 //!
-//! Sign (NOTES.md): the paper expands the wrench the contacts must supply;
+//! Sign (the crate root's reading of the paper): the paper expands the wrench the contacts must supply;
 //! for an external wrench `w_ext` applied by the world, pass `W = −w_ext`.
 
 use crate::dual::Dual;
@@ -58,7 +58,7 @@ pub enum ExpansionError {
 /// };
 /// let basis = [line([1., 0., 0.], [-1., 0., 0.2]), line([0., 1., 0.], [0., -1., 0.2]),
 ///              line([-1., -1., 0.], [1., 1., 0.3])];
-/// let w = Screw::wrench(Vector3::new(0.0, 0.0, 9.81), Vector3::new(0.1, 0.0, 0.0));
+/// let w = Screw::new(Vector3::new(0.0, 0.0, 9.81), Vector3::new(0.1, 0.0, 0.0));
 /// let f = expand_wrench(&w, &basis).unwrap();
 /// let back: Screw = (0..3).map(|i| basis[i].scale_dual(f[i])).sum();
 /// assert!((back - w).to_vector6().norm() < 1e-12);

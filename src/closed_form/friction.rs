@@ -36,7 +36,8 @@ use crate::screw::Screw;
 /// these measures; below 1e-9 they would be dominated by rounding error.
 pub const SINGULAR_RTOL: Real = 1e-9;
 
-/// Why the §5 basis does not exist: the singular configurations of NOTES.md.
+/// Why the §5 basis does not exist: its singular configurations (the
+/// crate root's reading of §5 lists them).
 ///
 /// `contact` indices are 0-based, in the order the contacts were given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

@@ -1,5 +1,5 @@
 //! The seed paper's three closed forms, one file each, and the analytic
-//! allocation they combine into (NOTES.md, "How the pieces fit").
+//! allocation they combine into (the crate root's "How the pieces fit").
 //!
 //! - [`third_contact`]: §3, where to place a third contact, from the axis of
 //!   the Lie bracket `[F1, F2]` of two contact wrenches.
@@ -14,7 +14,7 @@ pub mod expansion;
 pub mod friction;
 pub mod third_contact;
 
-pub use analytic::{AnalyticAllocation, analytic_allocation};
+pub use analytic::{AnalyticAllocation, AnalyticError, analytic_allocation};
 pub use expansion::{EXPANSION_RTOL, ExpansionError, expand_wrench};
 pub use friction::{FrictionBasis, FrictionBasisError, SINGULAR_RTOL};
 pub use third_contact::{

@@ -2,7 +2,7 @@
 //!
 //! For two contact wrenches `F1`, `F2`, the bracket `F3 = [F1, F2]` (eq. 8)
 //! is a screw whose axis is the common perpendicular of the axes of `F1` and
-//! `F2` (its pitch is generally not zero, NOTES.md). A pure force `f3 = c (f1
+//! `F2` (its pitch is generally not zero, whatever §3 suggests). A pure force `f3 = c (f1
 //! × f2)` along that axis makes `{F1, F2, F3}` a basis of 𝒟 over the dual
 //! numbers, since `Re{F1; F2; F3} = f3 · (f1 × f2) = c |f1 × f2|² ≠ 0`.
 //! Where the axis meets the object's surface, a finger can push along it.
@@ -30,6 +30,11 @@ pub enum ThirdContactError {
         /// `|f1 × f2| / (|f1| |f2|)`, compared with [`PARALLEL_RTOL`].
         sine: Real,
     },
+    /// The two wrenches act along one line (parallel resultants on the same
+    /// axis): `[F1, F2]` vanishes altogether, and any line crossing that one
+    /// at right angles is a common perpendicular.
+    #[error("the first two contact forces act along one line: [F1, F2] vanishes")]
+    CoincidentLines,
     /// The axis of `[F1, F2]` misses the object (or only grazes it).
     #[error("the axis of [F1, F2] misses the object")]
     AxisMissesObject,
@@ -72,7 +77,9 @@ pub struct ThirdContact {
     pub candidates: Vec<ThirdContactCandidate>,
 }
 
-/// Eq. 8: `[F1, F2]` and its axis, or [`ThirdContactError::ParallelWrenches`].
+/// Eq. 8: `[F1, F2]` and its axis, or why there is none:
+/// [`ThirdContactError::CoincidentLines`] when the two act along one line,
+/// [`ThirdContactError::ParallelWrenches`] when along two parallel ones.
 ///
 /// ```
 /// use screwgrasp::{Screw, UnitVector3, Vector3, closed_form::bracket_axis};
@@ -88,6 +95,15 @@ pub fn bracket_axis(f1: &Screw, f2: &Screw) -> Result<(Screw, Axis), ThirdContac
     let size = f1.resultant.norm() * f2.resultant.norm();
     let sine = bracket.resultant.norm() / size;
     if !(sine > PARALLEL_RTOL) {
+        // Parallel: one line, or two? The distance between the axes,
+        // against their distance from the origin.
+        if let (Some(a1), Some(a2)) = (f1.axis(), f2.axis()) {
+            let apart = (a2.point - a1.point).cross(&a1.direction).norm();
+            let reach = a1.point.norm().max(a2.point.norm());
+            if apart <= PARALLEL_RTOL * reach || apart == 0.0 {
+                return Err(ThirdContactError::CoincidentLines);
+            }
+        }
         return Err(ThirdContactError::ParallelWrenches {
             sine: if sine.is_finite() { sine } else { 0.0 },
         });

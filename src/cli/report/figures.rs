@@ -269,11 +269,10 @@ fn draw_view(
     // Friction cones of admissible contact forces: apex at the contact,
     // opening into the object along the normal.
     let cone_len = 0.3 * extent;
-    let keep = 1.0 - problem.settings.friction_margin;
     for c in cs {
         let nu = c.normal.into_inner();
         let (e1, e2) = c.tangent_basis();
-        let mu = keep * c.model.friction();
+        let (mu, _) = c.model.limits(problem.task.friction_margin);
         let alpha = mu.atan();
         let apex = c.position;
         let rim: Vec<(Real, Real)> = (0..24)
@@ -302,12 +301,12 @@ fn draw_view(
     }
     // The optimal forces, as arrows scaled to the largest.
     let fmax = a
-        .contacts
+        .contacts()
         .iter()
         .map(|f| f.force.norm())
         .fold(0.0, Real::max);
     if fmax > 0.0 {
-        for (c, f) in cs.iter().zip(&a.contacts) {
+        for (c, f) in cs.iter().zip(a.contacts()) {
             let tip = c.position + f.force * (0.45 * extent / fmax);
             let (s, t) = (p2(&c.position), p2(&tip));
             chart

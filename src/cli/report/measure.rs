@@ -2,11 +2,12 @@
 //! number of contacts, the screw path against the general one, and
 //! repeated solves. Timing is `bench`'s [`time_runs`] throughout.
 
+use screwgrasp::allocate::bench_support::solve_baseline;
 use screwgrasp::allocate::{
-    Allocation, PathChoice, ReusableAllocator, Settings, Status, allocate, solve_baseline,
+    Allocation, EngineChoice, PathChoice, ReusableAllocator, Settings, Task, allocate,
 };
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Grasp, Real, Screw, Vector3};
+use screwgrasp::{Grasp, Real, Vector3, Wrench};
 
 use super::super::bench::time_runs;
 
@@ -63,7 +64,7 @@ pub fn machine() -> Machine {
 
 /// Seeded feasible grasps of `n` point contacts on a 5 cm sphere (μ 0.4 to
 /// 0.8, a 10 N load), the benches' problem set.
-pub fn grasps(n: usize, count: usize, need_screw: bool) -> Vec<(Grasp, Screw)> {
+pub fn grasps(n: usize, count: usize, need_screw: bool) -> Vec<(Grasp, Wrench)> {
     let spec = RandomSpec {
         contacts: n,
         shape: ShapeKind::Sphere,
@@ -79,8 +80,8 @@ pub fn grasps(n: usize, count: usize, need_screw: bool) -> Vec<(Grasp, Screw)> {
             break;
         };
         let ok = |path| {
-            allocate(&p.grasp, &p.external, &Settings::default().with_path(path))
-                .is_ok_and(|a| a.status == Status::Optimal)
+            let s = Settings::default().with_path(path);
+            allocate(&p.grasp, &p.external, &Task::default(), &s).is_ok_and(|a| a.is_optimal())
         };
         if ok(PathChoice::General) && (!need_screw || ok(PathChoice::Screw)) {
             out.push((p.grasp, p.external));
@@ -101,27 +102,36 @@ fn median(mut v: Vec<Real>) -> Real {
     }
 }
 
-/// One scaling point: median over grasps of each grasp's median time (s).
+/// One scaling point: median over grasps of each grasp's median time (s),
+/// the general path with each engine choice and the plain baseline.
 pub struct ScalePoint {
     pub contacts: usize,
     pub general: Real,
+    pub general_clarabel: Real,
     pub baseline: Real,
 }
 
 pub fn scaling_point(n: usize, count: usize, repeat: u32) -> ScalePoint {
     let gs = grasps(n, count, false);
-    let general = Settings::default().with_path(PathChoice::General);
-    let g = gs
-        .iter()
-        .map(|(grasp, w)| time_runs(repeat, || allocate(grasp, w, &general)).0)
-        .collect();
+    let task = Task::default();
+    let time = |engine: EngineChoice| {
+        let s = Settings::default()
+            .with_path(PathChoice::General)
+            .with_engine(engine);
+        median(
+            gs.iter()
+                .map(|(grasp, w)| time_runs(repeat, || allocate(grasp, w, &task, &s)).0)
+                .collect(),
+        )
+    };
     let b = gs
         .iter()
         .map(|(grasp, w)| time_runs(repeat, || solve_baseline(grasp, w)).0)
         .collect();
     ScalePoint {
         contacts: n,
-        general: median(g),
+        general: time(EngineChoice::Auto),
+        general_clarabel: time(EngineChoice::Clarabel),
         baseline: median(b),
     }
 }
@@ -151,12 +161,12 @@ pub fn path_pairs(count: usize, repeat: u32) -> Vec<PathPair> {
         .filter_map(|(grasp, w)| {
             let run = |path| {
                 let s = Settings::default().with_path(path);
-                time_runs(repeat, || allocate(grasp, w, &s))
+                time_runs(repeat, || allocate(grasp, w, &Task::default(), &s))
             };
             let (ts, _, s) = run(PathChoice::Screw);
             let (tg, _, g) = run(PathChoice::General);
             let (s, g): (Allocation, Allocation) = (s.ok()?, g.ok()?);
-            let (os, og) = (s.objective_value?, g.objective_value?);
+            let (os, og) = (s.objective_value()?, g.objective_value()?);
             Some(PathPair {
                 ratio: ts / tg,
                 objective_difference: (os - og).abs() / og.abs(),
@@ -175,17 +185,18 @@ pub struct ReusePoint {
 pub fn reuse_point(n: usize, count: usize, repeat: u32) -> ReusePoint {
     let gs = grasps(n, count, false);
     let settings = Settings::default();
+    let task = Task::default();
     let mut reuse = Vec::new();
     let mut fresh = Vec::new();
     for (grasp, w) in &gs {
         // A slowly turning extra load: the controller's input.
-        let loads: Vec<Screw> = (0..16)
+        let loads: Vec<Wrench> = (0..16)
             .map(|k| {
                 let a = k as Real * 0.2;
-                *w + Screw::wrench(Vector3::new(a.cos(), a.sin(), 0.0) * 0.5, Vector3::zeros())
+                *w + Wrench::new(Vector3::new(a.cos(), a.sin(), 0.0) * 0.5, Vector3::zeros())
             })
             .collect();
-        let Ok(mut r) = ReusableAllocator::new(grasp.clone(), settings) else {
+        let Ok(mut r) = ReusableAllocator::new(grasp.clone(), task, settings) else {
             continue;
         };
         let mut k = 0;
@@ -199,7 +210,7 @@ pub fn reuse_point(n: usize, count: usize, repeat: u32) -> ReusePoint {
         fresh.push(
             time_runs(repeat, || {
                 k = (k + 1) % loads.len();
-                allocate(grasp, &loads[k], &settings)
+                allocate(grasp, &loads[k], &task, &settings)
             })
             .0,
         );

@@ -10,11 +10,11 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use screwgrasp::allocate::{Status, compare_with_analytic};
+use screwgrasp::allocate::compare_with_analytic;
 use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{ContactModel, Real};
 
-use super::bench::time_problem;
+use super::bench::{Timing, time_problem};
 use super::{Exit, Failure, shown};
 use doc::Block;
 
@@ -101,20 +101,29 @@ fn analytic_verdict(p: &Problem, a: &screwgrasp::closed_form::AnalyticAllocation
     }
 }
 
+/// Writes the figures and pages, and remembers every file it wrote.
 struct Writer {
     out: PathBuf,
+    written: Vec<PathBuf>,
 }
 
 impl Writer {
+    fn write(&mut self, name: &str, text: &str) -> Result<(), Failure> {
+        let path = self.out.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| Failure::Internal(format!("{}: {e}", shown(&path))))?;
+        self.written.push(path);
+        Ok(())
+    }
+
     fn figure(
-        &self,
+        &mut self,
         file: String,
         svg: Result<String, String>,
         caption: String,
     ) -> Result<Block, Failure> {
         let svg = svg.map_err(Failure::Internal)?;
-        std::fs::write(self.out.join(&file), &svg)
-            .map_err(|e| Failure::Internal(format!("{}: {e}", shown(&self.out.join(&file)))))?;
+        self.write(&file, &svg)?;
         Ok(Block::Figure { file, svg, caption })
     }
 }
@@ -135,31 +144,23 @@ fn problem_files(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
     Ok(files)
 }
 
-pub fn run(args: Args) -> Result<Exit, Failure> {
-    let files = problem_files(&args.problems)?;
-    let problems: Vec<(PathBuf, Problem)> = files
-        .iter()
-        .map(|f| Ok((f.clone(), Problem::from_file(f)?)))
-        .collect::<Result<_, Failure>>()?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Failure::Input(format!("{}: cannot create: {e}", shown(&args.out))))?;
-    let w = Writer {
-        out: args.out.clone(),
-    };
-    let steps = problems.len() + SCALING.len() + 1 + REUSE.len();
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(steps as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("{spinner} report {pos}/{len} {wide_bar} {msg}")
-        {
-            b.set_style(style);
-        }
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+/// The report's progress bar, on a terminal only.
+fn progress(steps: usize) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(steps as u64);
+    if let Ok(style) = ProgressStyle::with_template("{spinner} report {pos}/{len} {wide_bar} {msg}")
+    {
+        b.set_style(style);
+    }
+    b
+}
 
+/// The machine, the build, and the engines' settings.
+fn machine_section(repeat: u32) -> Vec<Block> {
     let m = measure::machine();
+    let (feas, gap, iters) = screwgrasp::allocate::bench_support::dense_tolerances();
     let mut blocks = vec![
         Block::Heading(1, "Machine and build".into()),
         Block::Table(
@@ -173,17 +174,13 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
                 vec![
                     "timing".into(),
                     format!(
-                        "one warm-up solve, then the median of {} solves, each the whole allocation (setup, solve, polish, check)",
-                        args.repeat
+                        "one warm-up solve, then the median of {repeat} solves, each the whole allocation (setup, solve, polish, check)"
                     ),
                 ],
             ],
         ),
         Block::Paragraph(format!(
-            "clarabel settings of each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off). The screw path first runs screwgrasp's dense interior-point method (feasibility {:.0e}, relative gap {:.0e}, at most {} iterations) and calls clarabel only where that does not converge, as on every infeasible problem:",
-            screwgrasp::allocate::tuning::DENSE_FEAS_TOL,
-            screwgrasp::allocate::tuning::DENSE_GAP_TOL,
-            screwgrasp::allocate::tuning::DENSE_MAX_ITER
+            "clarabel settings of each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off). The screw path first runs screwgrasp's dense interior-point method (feasibility {feas:.0e}, relative gap {gap:.0e}, at most {iters} iterations) and calls clarabel only where that does not converge, as on every infeasible problem:"
         )),
     ];
     blocks.push(Block::Table(
@@ -198,7 +195,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         ]
         .map(String::from)
         .to_vec(),
-        screwgrasp::allocate::tuning::first_attempt_settings(100)
+        screwgrasp::allocate::bench_support::first_attempt_settings(100)
             .iter()
             .map(|(name, s)| {
                 vec![
@@ -213,168 +210,224 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             })
             .collect(),
     ));
+    blocks
+}
 
-    // Per problem.
-    let mut rows = Vec::new();
-    let mut comparisons = Vec::new();
-    let mut pictures = Vec::new();
-    for (file, p) in &problems {
-        bar.set_message(shown(file));
-        let t = time_problem(p, file, args.repeat)?;
-        let a = &t.allocation;
-        let s = SolutionOut::new(p, a);
-        let stem = file.file_stem().map_or_else(
-            || "problem".to_string(),
-            |s| s.to_string_lossy().to_string(),
-        );
-        let cmp = compare_with_analytic(&p.grasp, &p.external, p.settings.friction_margin, a);
-        let (an_sum, saving, slips) = match &cmp {
-            Some(Ok(c)) => (
-                sig(c.analytic.normal_sum),
-                c.saving
-                    .map_or("–".to_string(), |x| format!("{:.1}", 100.0 * x)),
-                analytic_verdict(p, &c.analytic),
-            ),
-            Some(Err(e)) => (e.code().to_string(), "–".into(), "–".into()),
-            None => ("–".into(), "–".into(), "–".into()),
-        };
-        rows.push(vec![
-            stem.clone(),
-            format!("{} ({})", p.grasp.len(), models(p)),
-            a.status.name().to_string(),
-            s.solver.path.to_string(),
-            a.iterations.to_string(),
-            us(t.median_s),
-            a.objective.name().to_string(),
-            a.objective_value.map_or("–".to_string(), sig),
-            a.normal_sum().map_or("–".to_string(), sig),
-            an_sum,
-            saving,
-            slips,
-        ]);
-        if let Some(Ok(c)) = &cmp {
-            let optimum: Vec<Real> = a.contacts.iter().map(|c| c.friction_usage).collect();
+/// One problem's table row, usage comparison (three contacts) and picture.
+struct ProblemResult {
+    row: Vec<String>,
+    comparison: Option<Block>,
+    picture: Block,
+}
+
+fn problem_result(
+    w: &mut Writer,
+    file: &Path,
+    p: &Problem,
+    t: &Timing,
+) -> Result<ProblemResult, Failure> {
+    let a = &t.allocation;
+    let s = SolutionOut::new(p, a);
+    let stem = file.file_stem().map_or_else(
+        || "problem".to_string(),
+        |s| s.to_string_lossy().to_string(),
+    );
+    let cmp = compare_with_analytic(&p.grasp, &p.external, p.task.friction_margin, a);
+    let (an_sum, saving, slips) = match &cmp {
+        Some(Ok(c)) => (
+            sig(c.analytic.normal_sum),
+            c.saving
+                .map_or("–".to_string(), |x| format!("{:.1}", 100.0 * x)),
+            analytic_verdict(p, &c.analytic),
+        ),
+        Some(Err(e)) => (e.code().to_string(), "–".into(), "–".into()),
+        None => ("–".into(), "–".into(), "–".into()),
+    };
+    let row = vec![
+        stem.clone(),
+        format!("{} ({})", p.grasp.len(), models(p)),
+        a.status.name().to_string(),
+        s.solver.path.to_string(),
+        s.solver.engine.to_string(),
+        a.solver.iterations.to_string(),
+        us(t.median_s),
+        a.objective.name().to_string(),
+        a.objective_value().map_or("–".to_string(), sig),
+        a.normal_sum().map_or("–".to_string(), sig),
+        an_sum,
+        saving,
+        slips,
+    ];
+    let comparison = match &cmp {
+        Some(Ok(c)) => {
+            let optimum: Vec<Real> = a.contacts().iter().map(|c| c.friction_usage).collect();
             let caption = format!(
                 "{stem}: friction usage per contact, the paper's analytic allocation (normal sum {} N) against the optimum ({})",
                 sig(c.analytic.normal_sum),
                 a.normal_sum()
                     .map_or(a.status.name().to_string(), |n| format!("{} N", sig(n)))
             );
-            comparisons.push(w.figure(
+            Some(w.figure(
                 format!("usage_{stem}.svg"),
                 figures::usage_bars(&c.analytic.friction_usage, &optimum),
                 caption,
-            )?);
+            )?)
         }
-        let caption = format!(
-            "{stem}: {} (the optimal forces as arrows, friction cones shaded{})",
-            p.name.clone().unwrap_or_default(),
-            if a.status == Status::Optimal {
-                ""
-            } else {
-                "; no forces: the problem is not optimal"
-            }
-        );
-        pictures.push(w.figure(
-            format!("grasp_{stem}.svg"),
-            figures::grasp_views(p, a),
-            caption,
-        )?);
+        _ => None,
+    };
+    let caption = format!(
+        "{stem}: {} (the optimal forces as arrows, friction cones shaded{})",
+        p.name.clone().unwrap_or_default(),
+        if a.is_optimal() {
+            ""
+        } else {
+            "; no forces: the problem is not optimal"
+        }
+    );
+    let picture = w.figure(
+        format!("grasp_{stem}.svg"),
+        figures::grasp_views(p, a),
+        caption,
+    )?;
+    Ok(ProblemResult {
+        row,
+        comparison,
+        picture,
+    })
+}
+
+/// Every problem: the table, the usage comparisons and the pictures.
+fn problems_section(
+    w: &mut Writer,
+    bar: &ProgressBar,
+    dir: &Path,
+    problems: &[(PathBuf, Problem)],
+    repeat: u32,
+) -> Result<Vec<Block>, Failure> {
+    let mut rows = Vec::new();
+    let mut comparisons = Vec::new();
+    let mut pictures = Vec::new();
+    for (file, p) in problems {
+        bar.set_message(shown(file));
+        let t = time_problem(p, file, repeat)?;
+        let r = problem_result(w, file, p, &t)?;
+        rows.push(r.row);
+        comparisons.extend(r.comparison);
+        pictures.push(r.picture);
         bar.inc(1);
     }
-    blocks.push(Block::Heading(1, "Problems".into()));
-    blocks.push(Block::Paragraph(format!(
-        "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits.",
-        shown(&args.problems)
-    )));
-    blocks.push(Block::Table(
-        [
-            "problem",
-            "contacts",
-            "status",
-            "path",
-            "iterations",
-            "median µs",
-            "objective",
-            "value",
-            "normal sum N",
-            "analytic sum N",
-            "saving %",
-            "analytic allocation",
-        ]
-        .map(String::from)
-        .to_vec(),
-        rows,
-    ));
-    blocks.push(Block::Heading(
-        1,
-        "The optimum against the analytic allocation".into(),
-    ));
-    blocks.push(Block::Paragraph("For each three-contact problem where the closed forms exist: the friction each contact uses, closed form against cone program. The closed forms fix the normal forces from the load alone; the optimum chooses them, squeezing just enough to keep every contact in its cone (at 1 the contact is on the verge of slipping).".into()));
+    let mut blocks = vec![
+        Block::Heading(1, "Problems".into()),
+        Block::Paragraph(format!(
+            "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); the engine that answered (structured: screwgrasp's own interior-point method); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits.",
+            shown(dir)
+        )),
+        Block::Table(
+            [
+                "problem",
+                "contacts",
+                "status",
+                "path",
+                "engine",
+                "iterations",
+                "median µs",
+                "objective",
+                "value",
+                "normal sum N",
+                "analytic sum N",
+                "saving %",
+                "analytic allocation",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        ),
+        Block::Heading(1, "The optimum against the analytic allocation".into()),
+        Block::Paragraph("For each three-contact problem where the closed forms exist: the friction each contact uses, closed form against cone program. The closed forms fix the normal forces from the load alone; the optimum chooses them, squeezing just enough to keep every contact in its cone (at 1 the contact is on the verge of slipping: the least squeeze uses friction to its limit, and a friction margin buys a safety factor).".into()),
+    ];
     blocks.extend(comparisons);
     blocks.push(Block::Heading(1, "The grasps".into()));
     blocks.extend(pictures);
+    Ok(blocks)
+}
 
-    // Scaling.
+/// Time against the number of contacts, each engine beside plain clarabel.
+fn scaling_section(w: &mut Writer, bar: &ProgressBar, repeat: u32) -> Result<Vec<Block>, Failure> {
     let mut points = Vec::new();
     for n in SCALING {
         bar.set_message(format!("scaling, {n} contacts"));
-        points.push(measure::scaling_point(n, GRASPS_PER_POINT, args.repeat));
+        points.push(measure::scaling_point(n, GRASPS_PER_POINT, repeat));
         bar.inc(1);
     }
-    let general_pts: Vec<(Real, Real)> = points
-        .iter()
-        .map(|p| (p.contacts as Real, p.general * 1e6))
-        .collect();
-    let base: Vec<(Real, Real)> = points
-        .iter()
-        .map(|p| (p.contacts as Real, p.baseline * 1e6))
-        .collect();
-    let tail = |v: &[(Real, Real)]| measure::slope(&v[3..]);
-    let (sg, sb) = (tail(&general_pts), tail(&base));
-    blocks.push(Block::Heading(
-        1,
-        "Scaling with the number of contacts".into(),
-    ));
-    blocks.push(Block::Paragraph(format!(
-        "Median over {GRASPS_PER_POINT} seeded random grasps (point contacts on a 5 cm sphere, μ from 0.4 to 0.8, a 10 N load with a small torque) of each grasp's median solve time: the general path, and the plain clarabel baseline (the full contact-force formulation with clarabel's default settings). Slopes are least-squares fits of log time against log contacts from 8 contacts up: {sg:.2} for the general path, {sb:.2} for the baseline (1 is linear)."
-    )));
-    blocks.push(w.figure(
-        "scaling.svg".into(),
-        figures::scaling(&[
-            figures::Series {
-                name: "general path",
-                points: general_pts,
-                slope: sg,
-            },
-            figures::Series {
-                name: "plain clarabel",
-                points: base,
-                slope: sb,
-            },
-        ]),
-        "median solve time against the number of contacts, log-log".into(),
-    )?);
-    blocks.push(Block::Table(
-        ["contacts", "general µs", "plain clarabel µs", "ratio"]
-            .map(String::from)
-            .to_vec(),
+    let series = |f: fn(&measure::ScalePoint) -> Real| -> Vec<(Real, Real)> {
         points
             .iter()
-            .map(|p| {
-                vec![
-                    p.contacts.to_string(),
-                    us(p.general),
-                    us(p.baseline),
-                    format!("{:.2}", p.general / p.baseline),
-                ]
-            })
-            .collect(),
-    ));
+            .map(|p| (p.contacts as Real, f(p) * 1e6))
+            .collect()
+    };
+    let (general_pts, clarabel_pts, base) = (
+        series(|p| p.general),
+        series(|p| p.general_clarabel),
+        series(|p| p.baseline),
+    );
+    let tail = |v: &[(Real, Real)]| measure::slope(&v[3..]);
+    let (sg, sc, sb) = (tail(&general_pts), tail(&clarabel_pts), tail(&base));
+    Ok(vec![
+        Block::Heading(1, "Scaling with the number of contacts".into()),
+        Block::Paragraph(format!(
+            "Median over {GRASPS_PER_POINT} seeded random grasps (point contacts on a 5 cm sphere, μ from 0.4 to 0.8, a 10 N load with a small torque) of each grasp's median solve time: the general path with the default engine, the general path with clarabel alone, and the plain clarabel baseline (the full contact-force formulation with clarabel's default settings). Slopes are least-squares fits of log time against log contacts from 8 contacts up: {sg:.2} for the general path, {sc:.2} with clarabel alone, {sb:.2} for the baseline (1 is linear)."
+        )),
+        w.figure(
+            "scaling.svg".into(),
+            figures::scaling(&[
+                figures::Series {
+                    name: "general path",
+                    points: general_pts,
+                    slope: sg,
+                },
+                figures::Series {
+                    name: "general path, clarabel",
+                    points: clarabel_pts,
+                    slope: sc,
+                },
+                figures::Series {
+                    name: "plain clarabel",
+                    points: base,
+                    slope: sb,
+                },
+            ]),
+            "median solve time against the number of contacts, log-log".into(),
+        )?,
+        Block::Table(
+            [
+                "contacts",
+                "general µs",
+                "general, clarabel µs",
+                "plain clarabel µs",
+                "ratio",
+            ]
+            .map(String::from)
+            .to_vec(),
+            points
+                .iter()
+                .map(|p| {
+                    vec![
+                        p.contacts.to_string(),
+                        us(p.general),
+                        us(p.general_clarabel),
+                        us(p.baseline),
+                        format!("{:.2}", p.general / p.baseline),
+                    ]
+                })
+                .collect(),
+        ),
+    ])
+}
 
-    // Screw against general.
+/// Three contacts: the screw path's time over the general path's.
+fn paths_section(w: &mut Writer, bar: &ProgressBar, repeat: u32) -> Result<Vec<Block>, Failure> {
     bar.set_message("screw path against general path");
-    let pairs = measure::path_pairs(PATH_PAIRS, args.repeat);
+    let pairs = measure::path_pairs(PATH_PAIRS, repeat);
     bar.inc(1);
     let mut ratios: Vec<Real> = pairs.iter().map(|p| p.ratio).collect();
     ratios.sort_by(Real::total_cmp);
@@ -388,71 +441,104 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .iter()
         .map(|p| p.objective_difference)
         .fold(0.0, Real::max);
-    blocks.push(Block::Heading(
-        1,
-        "Three contacts: the screw path against the general path".into(),
-    ));
-    blocks.push(Block::Paragraph(format!(
-        "{} seeded random three-contact grasps where both paths apply: screw-path time over general-path time, median {:.2} (10th percentile {:.2}, 90th {:.2}); the two objectives agree to {:.1e} relative at worst.",
-        pairs.len(),
-        pick(0.5),
-        pick(0.1),
-        pick(0.9),
-        worst
-    )));
-    blocks.push(w.figure(
-        "screw_vs_general.svg".into(),
-        figures::histogram(&ratios, 20, "screw path time / general path time"),
-        "the time ratio over the three-contact grasps (below 1: the screw path is faster)".into(),
-    )?);
+    Ok(vec![
+        Block::Heading(
+            1,
+            "Three contacts: the screw path against the general path".into(),
+        ),
+        Block::Paragraph(format!(
+            "{} seeded random three-contact grasps where both paths apply: screw-path time over general-path time, median {:.2} (10th percentile {:.2}, 90th {:.2}); the two objectives agree to {:.1e} relative at worst.",
+            pairs.len(),
+            pick(0.5),
+            pick(0.1),
+            pick(0.9),
+            worst
+        )),
+        w.figure(
+            "screw_vs_general.svg".into(),
+            figures::histogram(&ratios, 20, "screw path time / general path time"),
+            "the time ratio over the three-contact grasps (below 1: the screw path is faster)"
+                .into(),
+        )?,
+    ])
+}
 
-    // Repeated solves.
+/// A control loop: the reusable allocator against fresh allocations.
+fn reuse_section(w: &mut Writer, bar: &ProgressBar, repeat: u32) -> Result<Vec<Block>, Failure> {
     let mut reuse = Vec::new();
     for n in REUSE {
         bar.set_message(format!("repeated solves, {n} contacts"));
-        reuse.push(measure::reuse_point(n, GRASPS_PER_POINT, args.repeat));
+        reuse.push(measure::reuse_point(n, GRASPS_PER_POINT, repeat));
         bar.inc(1);
     }
-    blocks.push(Block::Heading(1, "Repeated solves".into()));
-    blocks.push(Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (for three contacts the screw path's dense method warm-started from the last cycle; for more, kept clarabel solvers and contact screening from the second cycle) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()));
     let labels: Vec<String> = reuse
         .iter()
         .map(|r| format!("{} contacts", r.contacts))
         .collect();
-    blocks.push(w.figure(
-        "reusable.svg".into(),
-        figures::grouped(
-            &labels,
-            &[
-                (
-                    "reusable allocator",
-                    reuse.iter().map(|r| r.reusable * 1e6).collect(),
-                ),
-                (
-                    "fresh allocation",
-                    reuse.iter().map(|r| r.fresh * 1e6).collect(),
-                ),
-            ],
-            "median cycle time [µs]",
+    Ok(vec![
+        Block::Heading(1, "Repeated solves".into()),
+        Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (for three contacts the screw path's dense method warm-started from the last cycle; for more, kept clarabel solvers and contact screening from the second cycle) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()),
+        w.figure(
+            "reusable.svg".into(),
+            figures::grouped(
+                &labels,
+                &[
+                    (
+                        "reusable allocator",
+                        reuse.iter().map(|r| r.reusable * 1e6).collect(),
+                    ),
+                    (
+                        "fresh allocation",
+                        reuse.iter().map(|r| r.fresh * 1e6).collect(),
+                    ),
+                ],
+                "median cycle time [µs]",
+            ),
+            "per-cycle time of the reusable allocator against fresh allocations".into(),
+        )?,
+        Block::Table(
+            ["contacts", "reusable µs", "fresh µs", "ratio"]
+                .map(String::from)
+                .to_vec(),
+            reuse
+                .iter()
+                .map(|r| {
+                    vec![
+                        r.contacts.to_string(),
+                        us(r.reusable),
+                        us(r.fresh),
+                        format!("{:.2}", r.reusable / r.fresh),
+                    ]
+                })
+                .collect(),
         ),
-        "per-cycle time of the reusable allocator against fresh allocations".into(),
+    ])
+}
+
+pub fn run(args: Args) -> Result<Exit, Failure> {
+    let files = problem_files(&args.problems)?;
+    let problems: Vec<(PathBuf, Problem)> = files
+        .iter()
+        .map(|f| Ok((f.clone(), Problem::from_file(f)?)))
+        .collect::<Result<_, Failure>>()?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::Input(format!("{}: cannot create: {e}", shown(&args.out))))?;
+    let mut w = Writer {
+        out: args.out.clone(),
+        written: Vec::new(),
+    };
+    let bar = progress(problems.len() + SCALING.len() + 1 + REUSE.len());
+    let mut blocks = machine_section(args.repeat);
+    blocks.extend(problems_section(
+        &mut w,
+        &bar,
+        &args.problems,
+        &problems,
+        args.repeat,
     )?);
-    blocks.push(Block::Table(
-        ["contacts", "reusable µs", "fresh µs", "ratio"]
-            .map(String::from)
-            .to_vec(),
-        reuse
-            .iter()
-            .map(|r| {
-                vec![
-                    r.contacts.to_string(),
-                    us(r.reusable),
-                    us(r.fresh),
-                    format!("{:.2}", r.reusable / r.fresh),
-                ]
-            })
-            .collect(),
-    ));
+    blocks.extend(scaling_section(&mut w, &bar, args.repeat)?);
+    blocks.extend(paths_section(&mut w, &bar, args.repeat)?);
+    blocks.extend(reuse_section(&mut w, &bar, args.repeat)?);
     blocks.push(Block::Heading(1, "Regenerating".into()));
     blocks.push(Block::Paragraph(format!(
         "screwgrasp report --problems {} --out {} --repeat {}",
@@ -461,18 +547,18 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         args.repeat
     )));
     bar.finish_and_clear();
-
     let title = "screwgrasp report";
-    let write = |name: &str, text: String| {
-        let path = args.out.join(name);
-        std::fs::write(&path, text).map_err(|e| Failure::Internal(format!("{}: {e}", shown(&path))))
-    };
-    write("report.md", doc::markdown(title, &blocks))?;
-    write("report.html", doc::html(title, &blocks))?;
+    w.write("report.md", &doc::markdown(title, &blocks))?;
+    w.write("report.html", &doc::html(title, &blocks))?;
+    let mut err = std::io::stderr();
     let _ = writeln!(
-        std::io::stderr(),
-        "screwgrasp report: wrote {}",
-        shown(&args.out.join("report.html"))
+        err,
+        "screwgrasp report: wrote {} files in {}:",
+        w.written.len(),
+        shown(&args.out)
     );
+    for path in &w.written {
+        let _ = writeln!(err, "  {}", shown(path));
+    }
     Ok(Exit::Done)
 }

@@ -14,14 +14,15 @@
 
 use arbitrary::{Arbitrary, Unstructured};
 use screwgrasp::allocate::{
-    Objective, PathChoice, ReusableAllocator, Settings, Status, allocate, compare_with_analytic,
-    force_closure,
+    Allocation, EngineChoice, Objective, PathChoice, ReusableAllocator, Settings, Task, allocate,
+    compare_with_analytic, force_closure,
 };
 use screwgrasp::closed_form::{FrictionBasis, expand_wrench, locate_third_contact};
 use screwgrasp::problem::{Problem, SolutionOut};
-use screwgrasp::{Contact, ContactModel, Grasp, Real, Rotation3, Screw, Shape, Vector3};
+use screwgrasp::{Contact, ContactModel, Grasp, Real, Rotation3, Screw, Shape, Vector3, Wrench};
 
-#[path = "check.rs"]
+/// The tests' one independent checker.
+#[path = "../../common/check.rs"]
 mod check;
 
 /// Raw bytes as a problem file.
@@ -39,17 +40,12 @@ pub fn parse_solve(data: &[u8]) {
     if p.grasp.len() > 48 {
         return; // solvable, but too slow for a fuzzing iteration
     }
-    let a = allocate(&p.grasp, &p.external, &p.settings).expect("a valid problem allocates");
-    match a.status {
-        Status::Optimal => check::optimal(&p.grasp, &p.external, p.settings.friction_margin, &a),
-        Status::Infeasible => {
-            check::infeasible(&p.grasp, &p.external, p.settings.friction_margin, &a)
-        }
-        Status::SolverFailure => {}
-    }
+    let settings = Settings::default();
+    let a = allocate(&p.grasp, &p.external, &p.task, &settings).expect("a valid problem allocates");
+    check::assert_answer(&p.grasp, &p.external, &p.task, &a, true, "parse_solve");
     let _ = SolutionOut::new(&p, &a).to_string();
     if p.grasp.len() <= 8 {
-        let _ = force_closure(&p.grasp);
+        let _ = force_closure(&p.grasp, &settings);
     }
 }
 
@@ -77,9 +73,10 @@ struct Input {
     path: u8,
     shape: u8,
     shape_size: [u8; 3],
+    engine: u8,
 }
 
-fn shaped(input: &Input) -> Option<(Grasp, Screw, Settings, Shape)> {
+fn shaped(input: &Input) -> Option<(Grasp, Wrench, Task, Settings, Shape)> {
     let l = 10f64.powi(i32::from(input.length_exp % 7) - 4); // 1e-4 .. 1e2 m
     let f = 10f64.powi(i32::from(input.force_exp % 9) - 3); // 1e-3 .. 1e5 N
     let mut contacts = Vec::new();
@@ -115,16 +112,17 @@ fn shaped(input: &Input) -> Option<(Grasp, Screw, Settings, Shape)> {
         contacts.push(contact);
     }
     let grasp = Grasp::new(contacts).ok()?;
-    let w = Screw::wrench(
+    let w = Wrench::new(
         Vector3::from(input.force.map(|x| Real::from(x) / 3000.0 * f)),
         Vector3::from(input.torque.map(|x| Real::from(x) / 3000.0 * f * l)),
     );
+    let task = Task::new(Objective::ALL[usize::from(input.objective % 3)])
+        .with_friction_margin(Real::from(input.margin % 10) / 10.0);
     let settings = Settings::default()
-        .with_objective(Objective::ALL[usize::from(input.objective % 3)])
-        .with_friction_margin(Real::from(input.margin % 10) / 10.0)
         .with_path(
             [PathChoice::Auto, PathChoice::General, PathChoice::Screw][usize::from(input.path % 3)],
-        );
+        )
+        .with_engine([EngineChoice::Auto, EngineChoice::Clarabel][usize::from(input.engine % 2)]);
     let size = Vector3::from(input.shape_size.map(|s| (Real::from(s) + 1.0) / 256.0 * l));
     let rot = Rotation3::from_euler_angles(size.x * 7.0, size.y * 5.0, size.z * 3.0);
     let shape = match input.shape % 4 {
@@ -134,15 +132,11 @@ fn shaped(input: &Input) -> Option<(Grasp, Screw, Settings, Shape)> {
         _ => Shape::cylinder(Vector3::zeros(), size, size.y, size.z),
     }
     .ok()?;
-    Some((grasp, w, settings, shape))
+    Some((grasp, w, task, settings, shape))
 }
 
-fn verify(grasp: &Grasp, w: &Screw, settings: &Settings, a: &screwgrasp::allocate::Allocation) {
-    match a.status {
-        Status::Optimal => check::optimal(grasp, w, settings.friction_margin, a),
-        Status::Infeasible => check::infeasible(grasp, w, settings.friction_margin, a),
-        Status::SolverFailure => {}
-    }
+fn verify(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) {
+    check::assert_answer(grasp, w, task, a, true, "structured");
 }
 
 /// Bytes as an arbitrary [`Input`], the way `fuzz_target!` decodes them.
@@ -150,7 +144,7 @@ pub fn structured(data: &[u8]) {
     let Ok(input) = Input::arbitrary_take_rest(Unstructured::new(data)) else {
         return;
     };
-    let Some((grasp, w, settings, shape)) = shaped(&input) else {
+    let Some((grasp, w, task, settings, shape)) = shaped(&input) else {
         return;
     };
     let cs = grasp.contacts();
@@ -160,21 +154,22 @@ pub fn structured(data: &[u8]) {
             [a.position, b.position, c.position],
             [a.normal, b.normal, c.normal],
         );
-        let _ = expand_wrench(&w, &[a.normal_line(), b.normal_line(), c.normal_line()]);
+        let lines = [a.normal_line(), b.normal_line(), c.normal_line()];
+        let _ = expand_wrench(&Screw::from(w), &lines);
     }
     if cs.len() >= 2 {
         let _ = locate_third_contact(&cs[0].normal_line(), &cs[1].normal_line(), &shape);
     }
-    let Ok(a) = allocate(&grasp, &w, &settings) else {
+    let Ok(a) = allocate(&grasp, &w, &task, &settings) else {
         return; // the screw path refused: an input error, by design
     };
-    verify(&grasp, &w, &settings, &a);
-    let _ = compare_with_analytic(&grasp, &w, settings.friction_margin, &a);
+    verify(&grasp, &w, &task, &a);
+    let _ = compare_with_analytic(&grasp, &w, task.friction_margin, &a);
     // The reusable allocator under two loads gives verified answers too.
-    if let Ok(mut r) = ReusableAllocator::new(grasp.clone(), settings) {
-        for load in [w, w * 0.5 + Screw::couple(w.resultant * 0.01)] {
+    if let Ok(mut r) = ReusableAllocator::new(grasp.clone(), task, settings) {
+        for load in [w, w * 0.5 + Wrench::couple(w.force * 0.01)] {
             if let Ok(b) = r.solve(&load) {
-                verify(&grasp, &load, &settings, &b);
+                verify(&grasp, &load, &task, &b);
             }
         }
     }

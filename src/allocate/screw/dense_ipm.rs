@@ -3,13 +3,14 @@
 //!
 //! The screw path leaves so few variables that clarabel's time goes almost
 //! entirely into its per-solve and per-iteration overhead (setup, sparse
-//! factorisation, timers); `../shared/clarabel-notes.md` measured a
-//! hand-written method on the same 3 variables at about a fifth of
-//! clarabel's time. This is that method, kept deliberately narrow:
+//! factorisation, timers); measured on this machine, a hand-written method
+//! on the same 3 variables took about a fifth of clarabel's time. This is
+//! that method, kept deliberately narrow:
 //!
-//! - the program is clarabel's form, minimise `½ xᵀ P x + qᵀ x` subject to
+//! - the program is a block program of globals only (`program.rs` with no
+//!   locals and no equalities): minimise `½ xᵀ P x + qᵀ x` subject to
 //!   `A x + s = b`, `s ∈ K`, with `K` a product of second-order cones
-//!   `{(t, u): t ≥ ‖u‖}` and a nonnegative orthant;
+//!   `{(t, u): t ≥ ‖u‖}` and nonnegative rows;
 //! - Mehrotra's predictor-corrector with Nesterov–Todd scaling
 //!   (Vandenberghe, *The CVXOPT linear and quadratic cone program
 //!   solvers*, 2010, §4 and §7), the Newton system reduced to the normal
@@ -39,9 +40,7 @@
 // classic numerical-code form, and the clearest here).
 #![allow(clippy::needless_range_loop)]
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::SupportedConeT;
-
+use crate::allocate::program::{Cone, Program};
 use crate::math::Real;
 
 /// Tolerance on the primal and dual residuals, relative to `1 + ‖b‖∞` and
@@ -61,7 +60,8 @@ pub(crate) const GAP_TOL: Real = 1e-10;
 const LOOSE_TOL: Real = 1e-8;
 
 /// Iterations before giving up (the method usually needs 7 to 15 on the
-/// screw path's programs; a program that needs more goes to clarabel).
+/// screw path's programs; a program that needs more goes to clarabel). A
+/// smaller [`crate::allocate::Settings::max_iterations`] lowers it.
 pub(crate) const MAX_ITER: u32 = 30;
 
 /// How far a warm start's `s` and `z` are moved into the interior (times
@@ -183,26 +183,22 @@ struct Linearisation {
 }
 
 impl DenseProgram {
-    /// The dense form of `P` (upper triangle given, as clarabel takes it),
-    /// `A` and the cones; `None` for a cone this method does not handle or
-    /// dimensions that do not match.
-    pub(crate) fn new(
-        p: &CscMatrix<Real>,
-        a: &CscMatrix<Real>,
-        cones: &[SupportedConeT<Real>],
-    ) -> Option<DenseProgram> {
-        let (m, n) = (a.m, a.n);
-        if p.m != n || p.n != n || n == 0 {
+    /// The dense form of a program of globals only (`None` for a program
+    /// with locals or equalities, which this method does not handle).
+    pub(crate) fn new(program: &Program) -> Option<DenseProgram> {
+        let n = program.globals;
+        let m = program.block_rows();
+        if n == 0 || program.equalities > 0 || program.blocks.iter().any(|b| b.locals > 0) {
             return None;
         }
-        let mut blocks = Vec::with_capacity(cones.len());
+        let mut blocks = Vec::with_capacity(program.cones.len());
         let mut start = 0;
         let mut degree = 0;
-        for cone in cones {
+        for cone in &program.cones {
             let (dim, soc) = match *cone {
-                SupportedConeT::SecondOrderConeT(dim) if dim >= 1 => (dim, true),
-                SupportedConeT::NonnegativeConeT(dim) => (dim, false),
-                _ => return None,
+                Cone::Soc(dim) if dim >= 1 => (dim, true),
+                Cone::Soc(_) => return None,
+                Cone::Nonneg(dim) => (dim, false),
             };
             blocks.push(Block { start, dim, soc });
             start += dim;
@@ -211,21 +207,26 @@ impl DenseProgram {
         if start != m || degree == 0 {
             return None;
         }
-        if p.nzval.iter().chain(&a.nzval).any(|v| !v.is_finite()) {
+        let values = program
+            .p_global
+            .values
+            .iter()
+            .chain(&program.a_global.values);
+        if values.clone().any(|v| !v.is_finite()) {
             return None;
         }
-        let upper = dense(p)?;
-        let mut full = upper.clone();
-        for c in 0..n {
-            for r in 0..c {
-                full[r * n + c] = upper[c * n + r];
+        // Column-major: A[r, c] at c·m + r, from the row-major blocks.
+        let mut a = vec![0.0; m * n];
+        for r in 0..m {
+            for c in 0..n {
+                a[c * m + r] = program.a_global.values[r * n + c];
             }
         }
         Some(DenseProgram {
             m,
             n,
-            p: full,
-            a: dense(a)?,
+            p: program.p_global.values.clone(),
+            a,
             blocks,
             degree,
         })
@@ -248,9 +249,10 @@ impl DenseProgram {
         q: &[Real],
         offset: Real,
         warm: Option<&DenseSolution>,
+        max_iter: u32,
     ) -> Result<DenseSolution, u32> {
         let mut spent = 0;
-        let found = self.iterate(b, q, offset, warm, &mut spent);
+        let found = self.iterate(b, q, offset, warm, max_iter.min(MAX_ITER), &mut spent);
         found
             .map(|mut f| {
                 f.iterations = spent;
@@ -266,6 +268,7 @@ impl DenseProgram {
         q: &[Real],
         offset: Real,
         warm: Option<&DenseSolution>,
+        max_iter: u32,
         spent: &mut u32,
     ) -> Option<DenseSolution> {
         let (m, n) = (self.m, self.n);
@@ -311,7 +314,7 @@ impl DenseProgram {
         // The last iterate that met clarabel's own tolerances on the screw
         // path (1e-8), taken when the strict ones cannot be reached.
         let mut acceptable = None;
-        for it in 0..=MAX_ITER {
+        for it in 0..=max_iter {
             *spent = it;
             // r_p = A x + s − b, r_d = P x + q + Aᵀ z.
             self.mul_a(&x, &mut rp);
@@ -357,7 +360,7 @@ impl DenseProgram {
             // certificate is clarabel's job); or residuals growing again
             // after they were small (the normal equations have run out of
             // accuracy).
-            if it == MAX_ITER
+            if it == max_iter
                 || amax(&x).max(amax(&z)) > DIVERGED
                 || (feasibility > FEAS_TOL && best < 1e-6 && feasibility > 1e3 * best)
             {
@@ -846,54 +849,50 @@ fn first_positive_root(a: Real, b: Real, c: Real) -> Real {
         .fold(Real::INFINITY, Real::min)
 }
 
-/// A CSC matrix as a dense column-major one; `None` for an inconsistent
-/// CSC.
-fn dense(mat: &CscMatrix<Real>) -> Option<Vec<Real>> {
-    let mut out = vec![0.0; mat.m * mat.n];
-    for c in 0..mat.n {
-        let (lo, hi) = (*mat.colptr.get(c)?, *mat.colptr.get(c + 1)?);
-        for k in lo..hi {
-            let r = *mat.rowval.get(k)?;
-            if r >= mat.m {
-                return None;
-            }
-            out[c * mat.m + r] += *mat.nzval.get(k)?;
-        }
-    }
-    Some(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::allocate::solve::{ConeProgram, Form, Outcome, fast_settings, run_once};
+    use crate::allocate::clarabel::{Form, Outcome, fast_settings, run_once};
 
-    fn csc(m: usize, n: usize, dense: &[&[Real]]) -> CscMatrix<Real> {
-        let rows: Vec<Vec<(usize, Real)>> = dense
-            .iter()
-            .map(|row| {
-                row.iter()
-                    .copied()
-                    .enumerate()
-                    .filter(|(_, v)| *v != 0.0)
-                    .collect()
-            })
-            .collect();
-        crate::allocate::screw_path::csc_from_rows(m, n, rows.iter().map(|r| r.as_slice()))
+    /// A program of globals only: one block per cone, rows `a` (dense, one
+    /// slice per row), right-hand side `b`, quadratic `p` (dense rows) and
+    /// linear `q`.
+    fn program(cones: &[Cone], a: &[&[Real]], b: &[Real], p: &[&[Real]], q: &[Real]) -> Program {
+        let n = q.len();
+        let mut prog = Program::new(n, 0);
+        let mut row = 0;
+        for cone in cones {
+            let mut blk = prog.push_block(0, &[*cone]);
+            for r in 0..cone.dim() {
+                for (c, v) in a[row + r].iter().enumerate() {
+                    if *v != 0.0 {
+                        blk.a_global(r, c, *v);
+                    }
+                }
+                blk.b(r, b[row + r]);
+            }
+            row += cone.dim();
+        }
+        for (r, vals) in p.iter().enumerate() {
+            for (c, v) in vals.iter().enumerate() {
+                prog.p_global.put(r * n + c, *v);
+            }
+        }
+        prog.q_global.copy_from_slice(q);
+        prog
     }
 
     /// The NT scaling's defining identity `W z = W⁻¹ s`, `W W⁻¹ = I`, and
     /// the Jordan division undoing the product.
     #[test]
     fn nesterov_todd_scaling_maps_z_and_s_to_the_same_point() {
-        let program = DenseProgram::new(
-            &CscMatrix::zeros((1, 1)),
-            &csc(5, 1, &[&[1.0], &[0.0], &[0.0], &[0.0], &[1.0]]),
-            &[
-                SupportedConeT::SecondOrderConeT(4),
-                SupportedConeT::NonnegativeConeT(1),
-            ],
-        )
+        let program = DenseProgram::new(&program(
+            &[Cone::Soc(4), Cone::Nonneg(1)],
+            &[&[1.0], &[0.0], &[0.0], &[0.0], &[1.0]],
+            &[0.0; 5],
+            &[],
+            &[0.0],
+        ))
         .unwrap();
         let s = [2.0, 0.3, -0.7, 1.1, 0.4];
         let z = [1.5, -0.2, 0.9, 0.1, 3.0];
@@ -930,11 +929,13 @@ mod tests {
     /// The step to the boundary: on it, not beyond.
     #[test]
     fn max_step_lands_on_the_cone_boundary() {
-        let program = DenseProgram::new(
-            &CscMatrix::zeros((1, 1)),
-            &csc(3, 1, &[&[1.0], &[0.0], &[0.0]]),
-            &[SupportedConeT::SecondOrderConeT(3)],
-        )
+        let program = DenseProgram::new(&program(
+            &[Cone::Soc(3)],
+            &[&[1.0], &[0.0], &[0.0]],
+            &[0.0; 3],
+            &[],
+            &[0.0],
+        ))
         .unwrap();
         let u = [1.0, 0.2, 0.1];
         let d = [-0.3, 1.0, 0.5];
@@ -951,39 +952,33 @@ mod tests {
     fn agrees_with_clarabel_on_a_small_socp() {
         for quadratic in [false, true] {
             // Rows: s = b − A x; SOC: (1, x₀ − 1, x₁ − 2); orthant: x₀ − 0.5.
-            let a = csc(
-                4,
-                2,
-                &[&[0.0, 0.0], &[-1.0, 0.0], &[0.0, -1.0], &[-1.0, 0.0]],
-            );
-            let b = vec![1.0, -1.0, -2.0, -0.5];
-            let p = if quadratic {
-                csc(2, 2, &[&[2.0, 0.5], &[0.0, 1.0]])
+            let p: &[&[Real]] = if quadratic {
+                &[&[2.0, 0.5], &[0.5, 1.0]]
             } else {
-                CscMatrix::zeros((2, 2))
+                &[]
             };
-            let q = vec![1.0, 1.0];
-            let cones = vec![
-                SupportedConeT::SecondOrderConeT(3),
-                SupportedConeT::NonnegativeConeT(1),
-            ];
-            let dense = DenseProgram::new(&p, &a, &cones).unwrap();
-            let ours = dense.solve(&b, &q, 0.0, None).unwrap();
-            let program = ConeProgram {
-                form: Form::Screw,
+            let prog = program(
+                &[Cone::Soc(3), Cone::Nonneg(1)],
+                &[&[0.0, 0.0], &[-1.0, 0.0], &[0.0, -1.0], &[-1.0, 0.0]],
+                &[1.0, -1.0, -2.0, -0.5],
                 p,
-                q,
-                q_linear: None,
-                a,
-                b,
-                cones,
-            };
-            let (outcome, _) = run_once(&program, fast_settings(&program, 100));
-            let Outcome::Solved { x, .. } = outcome else {
+                &[1.0, 1.0],
+            );
+            let dense = DenseProgram::new(&prog).unwrap();
+            let ours = dense
+                .solve(&prog.b, &prog.q_global, 0.0, None, MAX_ITER)
+                .unwrap();
+            let (outcome, _) = run_once(&prog, fast_settings(Form::Screw, quadratic, 100));
+            let Outcome::Solved { point, .. } = outcome else {
                 panic!("clarabel: {outcome:?}");
             };
             for k in 0..2 {
-                assert!((ours.x[k] - x[k]).abs() < 1e-6, "{:?} {x:?}", ours.x);
+                assert!(
+                    (ours.x[k] - point.x[k]).abs() < 1e-6,
+                    "{:?} {:?}",
+                    ours.x,
+                    point.x
+                );
             }
         }
     }
@@ -992,13 +987,18 @@ mod tests {
     #[test]
     fn gives_up_on_an_infeasible_program() {
         // x ≥ 1 and x ≤ 0.
-        let a = csc(2, 1, &[&[-1.0], &[1.0]]);
-        let dense = DenseProgram::new(
-            &CscMatrix::zeros((1, 1)),
-            &a,
-            &[SupportedConeT::NonnegativeConeT(2)],
-        )
-        .unwrap();
-        assert!(dense.solve(&[-1.0, 0.0], &[1.0], 0.0, None).is_err());
+        let prog = program(
+            &[Cone::Nonneg(2)],
+            &[&[-1.0], &[1.0]],
+            &[-1.0, 0.0],
+            &[],
+            &[1.0],
+        );
+        let dense = DenseProgram::new(&prog).unwrap();
+        assert!(
+            dense
+                .solve(&prog.b, &prog.q_global, 0.0, None, MAX_ITER)
+                .is_err()
+        );
     }
 }

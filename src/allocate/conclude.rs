@@ -1,0 +1,172 @@
+//! From an engine's answer to a verified status: the problem's context, the
+//! polish and the independent check of an optimum, and the check of a
+//! certificate.
+
+use super::polish::polish;
+use super::settings::{Objective, Task};
+use super::solution::{Certificate, ContactForce, Optimum, SolverTrouble, Status};
+use super::verify::{CONE_TOL, check_certificate, check_forces};
+use crate::grasp::Grasp;
+use crate::math::{Real, Vector3};
+use crate::scaled::{BOUND_CAP, Local, ScaledContact, Scaling};
+use crate::spatial::{Twist, Wrench};
+
+/// One problem, scaled: what every formulation is built from and every
+/// answer is judged against.
+#[derive(Clone, Debug)]
+pub(crate) struct Context<'a> {
+    pub grasp: &'a Grasp,
+    pub external: &'a Wrench,
+    pub task: Task,
+    pub scaling: Scaling,
+    pub contacts: Vec<ScaledContact>,
+}
+
+impl<'a> Context<'a> {
+    pub(crate) fn new(grasp: &'a Grasp, external: &'a Wrench, task: Task) -> Context<'a> {
+        Context::with_scaling(grasp, external, task, Scaling::of(grasp, external))
+    }
+
+    /// The problem in the units of another scaling (a screened support's).
+    pub(crate) fn with_scaling(
+        grasp: &'a Grasp,
+        external: &'a Wrench,
+        task: Task,
+        scaling: Scaling,
+    ) -> Context<'a> {
+        Context {
+            grasp,
+            external,
+            task,
+            contacts: ScaledContact::all(grasp, task.friction_margin, &scaling),
+            scaling,
+        }
+    }
+
+    /// The scaled load.
+    pub(crate) fn wrench(&self) -> nalgebra::SVector<Real, 6> {
+        self.scaling.wrench(self.external)
+    }
+}
+
+/// The status of an engine's optimum, given as each contact's scaled local
+/// variables: polished, turned into SI forces, and checked. Zero within
+/// the check's tolerance is set to exactly zero first; should the answer
+/// then fail the check, it is polished again without that.
+pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
+    // An answer that leans on a bound capped at BOUND_CAP may be the cap's,
+    // not the problem's: refused.
+    let capped = ctx
+        .contacts
+        .iter()
+        .zip(&locals)
+        .any(|(c, v)| c.hi == Some(BOUND_CAP) && v[0] >= 0.5 * BOUND_CAP);
+    if capped {
+        return Status::SolverFailure(SolverTrouble::UnverifiedSolution { violation: 1.0 });
+    }
+    let w = ctx.wrench();
+    let attempt = |snap: Real| {
+        let mut x = locals.clone();
+        polish(&ctx.contacts, &w, &mut x, snap);
+        let forces = contact_forces(ctx, &x);
+        let check = check_forces(ctx.grasp, ctx.external, ctx.task.friction_margin, &forces);
+        (forces, check)
+    };
+    let (mut forces, mut check) = attempt(CONE_TOL);
+    if !check.passes() {
+        (forces, check) = attempt(0.0);
+    }
+    if check.passes() {
+        Status::Optimal(Optimum {
+            objective_value: objective_value(ctx.task.objective, &forces),
+            residual: check.residual,
+            contacts: forces,
+        })
+    } else {
+        Status::SolverFailure(SolverTrouble::UnverifiedSolution {
+            violation: check.worst(),
+        })
+    }
+}
+
+/// Cartesian components below this fraction of the force scale are
+/// rounding error of the frame change (a tangential force along z written
+/// as (0, 2e-15, 3.27)): they are written as exactly zero.
+const ROUNDING: Real = 1e-13;
+
+/// `v` with its rounding-level components zero.
+fn clean(v: Vector3, scale: Real) -> Vector3 {
+    v.map(|c| if c.abs() <= ROUNDING * scale { 0.0 } else { c })
+}
+
+/// The public per-contact forces of scaled local variables.
+pub(crate) fn contact_forces(ctx: &Context<'_>, x: &[Local]) -> Vec<ContactForce> {
+    let margin = ctx.task.friction_margin;
+    let scale = ctx.scaling.force;
+    ctx.grasp
+        .contacts()
+        .iter()
+        .zip(&ctx.contacts)
+        .zip(x)
+        .map(|((c, sc), v)| {
+            let (n, t, tau) = sc.to_si(v, &ctx.scaling);
+            let usage = if n > CONE_TOL * ctx.scaling.force {
+                c.model
+                    .friction_usage(n, t.norm(), tau, margin)
+                    .unwrap_or(1.0)
+                    .clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            ContactForce {
+                force: clean(c.normal.into_inner() * n + t, scale),
+                normal_force: n,
+                tangential_force: clean(t, scale),
+                torsion: tau,
+                friction_usage: usage,
+            }
+        })
+        .collect()
+}
+
+/// The objective value (SI) of a set of contact forces.
+pub(crate) fn objective_value(objective: Objective, forces: &[ContactForce]) -> Real {
+    match objective {
+        Objective::MinNormalSum => forces.iter().map(|c| c.normal_force).sum(),
+        Objective::MinMaxNormal => forces
+            .iter()
+            .map(|c| c.normal_force)
+            .fold(Real::NEG_INFINITY, Real::max),
+        Objective::MinForceNorm => forces.iter().map(|c| c.force.norm_squared()).sum(),
+    }
+}
+
+/// The status of a claimed infeasibility with its escape twist (if one
+/// could be read off the engine's certificate).
+pub(crate) fn escape(ctx: &Context<'_>, twist: Option<Twist>) -> Status {
+    match twist {
+        Some(t) if check_certificate(ctx.grasp, ctx.external, ctx.task.friction_margin, &t) => {
+            Status::Infeasible(Certificate { twist: t })
+        }
+        _ => Status::SolverFailure(SolverTrouble::UnverifiedInfeasibility),
+    }
+}
+
+/// The escape twist (SI, about the origin) from the multipliers `λ` of the
+/// six scaled equilibrium rows: `v(c) = λ_f`, `ω = λ_m / L`, normalised so
+/// that `|v(c)|² + |ω L|² = 1`.
+pub(crate) fn twist_from_multipliers(scaling: &Scaling, lambda: &[Real]) -> Option<Twist> {
+    let [l0, l1, l2, l3, l4, l5] = *lambda.get(..6)? else {
+        return None;
+    };
+    let v_c = Vector3::new(l0, l1, l2);
+    let w_l = Vector3::new(l3, l4, l5);
+    let norm = (v_c.norm_squared() + w_l.norm_squared()).sqrt();
+    if !(norm > 0.0 && norm.is_finite()) {
+        return None;
+    }
+    let (v_c, w_l) = (v_c / norm, w_l / norm);
+    let omega = w_l / scaling.length;
+    // v(o) = v(c) + ω × (o − c) = v(c) − ω × c.
+    Some(Twist::new(omega, v_c - omega.cross(&scaling.center)))
+}

@@ -1,0 +1,295 @@
+//! The one path dispatch, used by [`allocate`] and by
+//! [`super::ReusableAllocator`]: which formulation a grasp gets, the
+//! answers that need no solver, and the fallbacks between formulations.
+
+use std::time::{Duration, Instant};
+
+use super::clarabel::{Ladder, Run};
+use super::conclude::{self, Context};
+use super::formulation::Formulation;
+use super::general::contact_space::ContactSpace;
+use super::screw::dense_ipm::DenseProgram;
+use super::screw::layout::ScrewLayout;
+use super::screw::program::ScrewForm;
+use super::settings::{Objective, PathChoice, Settings, Task};
+use super::solution::{
+    AllocateError, Allocation, ContactForce, Engine, Fallback, Optimum, Path, SolverInfo, Status,
+};
+use super::solve::{self, Solved};
+use crate::grasp::Grasp;
+use crate::math::{Real, Vector3};
+use crate::scaled::{Scaling, length_scale};
+use crate::spatial::{Twist, Wrench};
+
+/// The formulation chosen for a grasp and task, before any load.
+#[derive(Clone, Debug)]
+pub(crate) enum Choice {
+    /// The screw path, with its layout and the dense form of its program.
+    Screw(Box<ScrewLayout>, Option<DenseProgram>),
+    /// The general path.
+    General,
+}
+
+/// A choice and the path it reports.
+#[derive(Clone, Debug)]
+pub(crate) struct Plan {
+    pub choice: Choice,
+    pub path: Path,
+}
+
+/// Checks the inputs of an allocation; errors name the fields.
+pub(crate) fn validate(
+    external: &Wrench,
+    task: &Task,
+    settings: &Settings,
+) -> Result<(), AllocateError> {
+    settings.validate()?;
+    task.validate()?;
+    external
+        .validate()
+        .map_err(|e| e.within("external_wrench"))?;
+    Ok(())
+}
+
+/// Which formulation `grasp` gets under `task` and `settings` (the load
+/// plays no part): the screw path where it applies and is allowed, else
+/// the general path, with the reason a three-contact grasp fell back.
+pub(crate) fn plan(grasp: &Grasp, task: &Task, settings: &Settings) -> Result<Plan, AllocateError> {
+    let screw = || {
+        let scaling = Scaling::of(grasp, &Wrench::ZERO);
+        ScrewLayout::new(grasp, task.friction_margin, &scaling).map(|layout| {
+            // A and P of the screw program do not depend on the load.
+            let ctx = Context::new(grasp, &Wrench::ZERO, *task);
+            let dense = DenseProgram::new(&ScrewForm::new(&layout, &ctx).program);
+            Plan {
+                choice: Choice::Screw(Box::new(layout), dense),
+                path: Path::Screw,
+            }
+        })
+    };
+    let general = |path| Plan {
+        choice: Choice::General,
+        path,
+    };
+    Ok(match settings.path {
+        PathChoice::General => general(Path::General),
+        PathChoice::Screw => screw().map_err(AllocateError::ScrewPathUnavailable)?,
+        PathChoice::Auto => match screw() {
+            Ok(plan) => plan,
+            Err(reason) if grasp.len() == 3 => general(Path::GeneralFallback(reason)),
+            Err(_) => general(Path::General),
+        },
+    })
+}
+
+/// The answers that need no solver: zero load (no force at all), and
+/// contacts all at one point with a torque no torsion can make (the exact
+/// certificate). `None`: the program decides.
+pub(crate) fn exact(grasp: &Grasp, external: &Wrench, task: &Task) -> Option<Allocation> {
+    zero_load(grasp, external, task).or_else(|| coincident_infeasible(grasp, external, task))
+}
+
+fn answered(status: Status, task: &Task, path: Path) -> Allocation {
+    Allocation {
+        status,
+        objective: task.objective,
+        solver: SolverInfo {
+            path,
+            engine: Engine::None,
+            iterations: 0,
+            attempts: 0,
+            solve_time: Duration::ZERO,
+        },
+    }
+}
+
+/// A zero load with no lower bounds: no force at all is the exact optimum
+/// of every objective.
+fn zero_load(grasp: &Grasp, external: &Wrench, task: &Task) -> Option<Allocation> {
+    let unloaded =
+        *external == Wrench::ZERO && grasp.contacts().iter().all(|c| c.min_normal_force == 0.0);
+    unloaded.then(|| {
+        let optimum = Optimum {
+            contacts: vec![ContactForce::ZERO; grasp.len()],
+            objective_value: 0.0,
+            residual: 0.0,
+        };
+        answered(Status::Optimal(optimum), task, Path::ZeroLoad)
+    })
+}
+
+/// Contacts all closer together than this fraction of their distance from
+/// the origin count as one point: their spread is rounding error.
+const COINCIDENT: Real = 1e-12;
+
+/// All contacts at one point: the torque about it can then come only from
+/// the soft fingers' torsions. When the load's torque there has a part that
+/// no torsion axis can make, no forces hold the object, and that part is the
+/// escape rotation (exact, so no solver is needed, and verified like any
+/// certificate). `None` otherwise: the solver decides.
+fn coincident_infeasible(grasp: &Grasp, external: &Wrench, task: &Task) -> Option<Allocation> {
+    let center = grasp.centroid();
+    let reach = grasp
+        .contacts()
+        .iter()
+        .map(|c| c.position.norm())
+        .fold(0.0, Real::max);
+    if !(grasp.spread() <= COINCIDENT * reach.max(1e-300)) {
+        return None;
+    }
+    let mut axes: Vec<Vector3> = Vec::new();
+    for c in grasp.contacts() {
+        if c.model.limits(task.friction_margin).1 > 0.0 {
+            let mut v = c.normal.into_inner();
+            for a in &axes {
+                v -= a * a.dot(&v);
+            }
+            if v.norm() > 1e-9 {
+                axes.push(v.normalize());
+            }
+        }
+    }
+    let torque = external.torque_at(&center);
+    let mut perp = torque;
+    for a in &axes {
+        perp -= a * a.dot(&perp);
+    }
+    let size = perp.norm();
+    if !(size > 1e-9 * torque.norm() && size.is_finite()) {
+        return None;
+    }
+    let omega = perp / size / length_scale(grasp, external);
+    let twist = Twist::new(omega, -omega.cross(&center));
+    let ctx = Context::new(grasp, external, *task);
+    match conclude::escape(&ctx, Some(twist)) {
+        status @ Status::Infeasible(_) => Some(answered(status, task, Path::CoincidentContacts)),
+        _ => None,
+    }
+}
+
+/// A run's public result.
+pub(crate) fn allocation(solved: Solved, objective: Objective, path: Path) -> Allocation {
+    Allocation {
+        status: solved.run.status,
+        objective,
+        solver: SolverInfo {
+            path,
+            engine: solved.engine,
+            iterations: solved.run.iterations,
+            attempts: solved.run.attempts,
+            solve_time: Duration::ZERO,
+        },
+    }
+}
+
+/// The general path: wrench space for the linear objectives, contact-force
+/// space for the quadratic one; should wrench space not conclude (its
+/// unbounded directions, the escape twists, are now and then too blurred
+/// to verify), the same problem is solved once more in contact-force space.
+pub(crate) fn general(ctx: &Context<'_>, settings: &Settings) -> Solved {
+    let formulation = Formulation::general(ctx);
+    let first = solve::solve(&formulation, ctx, settings, Ladder::Full, None);
+    match (&first.run.status, &formulation) {
+        (Status::SolverFailure(_), Formulation::Wrench(_)) => {
+            let contact = Formulation::Contact(ContactSpace::new(ctx));
+            let mut second = solve::solve(&contact, ctx, settings, Ladder::Full, None);
+            add_cost(&mut second.run, &first.run);
+            second
+        }
+        _ => first,
+    }
+}
+
+/// `run` with the cost of `before` added.
+pub(crate) fn add_cost(run: &mut Run, before: &Run) {
+    run.iterations = run.iterations.saturating_add(before.iterations);
+    run.attempts = run.attempts.saturating_add(before.attempts);
+}
+
+/// The screw path's solve, and on `auto` the general path when it runs into
+/// trouble (where the screw path is forced, its full ladder runs instead).
+pub(crate) fn screw_then_general(
+    solved: Solved,
+    ctx: &Context<'_>,
+    settings: &Settings,
+) -> (Solved, Path) {
+    if settings.path == PathChoice::Auto && matches!(solved.run.status, Status::SolverFailure(_)) {
+        let mut g = general(ctx, settings);
+        add_cost(&mut g.run, &solved.run);
+        (g, Path::GeneralFallback(Fallback::ScrewPathFailed))
+    } else {
+        (solved, Path::Screw)
+    }
+}
+
+/// The ladder depth of the screw path: only clean answers on `auto` (the
+/// general path is the better place for a hard case), every rung where the
+/// screw path is forced.
+pub(crate) fn screw_ladder(settings: &Settings) -> Ladder {
+    match settings.path {
+        PathChoice::Auto => Ladder::Strict,
+        _ => Ladder::Full,
+    }
+}
+
+/// Allocates contact forces that hold the object against `external` (the
+/// wrench the world applies: N, and N·m about the object-frame origin),
+/// minimising `task.objective` with friction limits reduced by
+/// `task.friction_margin`.
+///
+/// Returns `Err` only when it cannot start: invalid input (a wrench out of
+/// range, a margin outside `[0, 1)`), or [`PathChoice::Screw`] on a grasp
+/// the screw path cannot take. How the solve ended is
+/// [`Allocation::status`]: an optimum, a certificate of infeasibility, or
+/// solver trouble.
+///
+/// ```
+/// use screwgrasp::{Contact, Grasp, Settings, Status, Task, Vector3, Wrench, allocate};
+/// // Three fingers around a 1 kg ball of radius 5 cm, 30° below the equator.
+/// let contacts = (0..3).map(|k| {
+///     let a = k as f64 * 2.0 * std::f64::consts::PI / 3.0;
+///     let p = Vector3::new(a.cos() * 0.0433, a.sin() * 0.0433, -0.025);
+///     Contact::point(p, -p, 0.5).unwrap()
+/// }).collect();
+/// let grasp = Grasp::new(contacts).unwrap();
+/// let gravity = Wrench::new(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
+/// let a = allocate(&grasp, &gravity, &Task::default(), &Settings::default()).unwrap();
+/// let Status::Optimal(optimum) = &a.status else { panic!("{}", a.status) };
+/// assert!(optimum.residual < 1e-9);
+/// ```
+pub fn allocate(
+    grasp: &Grasp,
+    external: &Wrench,
+    task: &Task,
+    settings: &Settings,
+) -> Result<Allocation, AllocateError> {
+    validate(external, task, settings)?;
+    let start = Instant::now();
+    let plan = plan(grasp, task, settings)?;
+    let mut a = allocate_planned(&plan, grasp, external, task, settings);
+    a.solver.solve_time = start.elapsed();
+    Ok(a)
+}
+
+/// [`allocate`] with the plan made (and the inputs checked).
+pub(crate) fn allocate_planned(
+    plan: &Plan,
+    grasp: &Grasp,
+    external: &Wrench,
+    task: &Task,
+    settings: &Settings,
+) -> Allocation {
+    if let Some(a) = exact(grasp, external, task) {
+        return a;
+    }
+    let ctx = Context::new(grasp, external, *task);
+    match &plan.choice {
+        Choice::General => allocation(general(&ctx, settings), task.objective, plan.path),
+        Choice::Screw(layout, dense) => {
+            let f = Formulation::Screw(layout, ScrewForm::new(layout, &ctx));
+            let solved = solve::solve(&f, &ctx, settings, screw_ladder(settings), dense.as_ref());
+            let (solved, path) = screw_then_general(solved, &ctx, settings);
+            allocation(solved, task.objective, path)
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! The screw path's cone program for one load, and reading its answers.
+//!
+//! Globals are the variables of the §5 map (`n_0..n_2`, the soft contacts'
+//! `b_i`, and `z` for `min_max_normal`); each contact is a block with no
+//! locals whose rows are its cone `(n_i, e1·t_i/μ'_i, e2·t_i/μ'_i, b_i)`
+//! (affine in the globals through the map) and its bound and min-max rows.
+//! Equilibrium holds by construction: there are no equality rows.
+
+use super::layout::ScrewLayout;
+use crate::allocate::clarabel::Outcome;
+use crate::allocate::conclude::{self, Context};
+use crate::allocate::program::{Cone, Point, Program};
+use crate::allocate::settings::Objective;
+use crate::allocate::solution::{SolverTrouble, Status};
+use crate::math::{Real, Vector3};
+use crate::scaled::Local;
+
+/// The screw path's program for one problem.
+#[derive(Clone, Debug)]
+pub(crate) struct ScrewForm {
+    pub program: Program,
+    /// The map's constant term (scaled), this load's.
+    pub t0: [Vector3; 3],
+    /// The objective's constant term: `Σ ‖t0_i‖²` for `min_force_norm`
+    /// (the squared tangential forces at zero normal force), else 0.
+    pub offset: Real,
+}
+
+impl ScrewForm {
+    pub(crate) fn new(layout: &ScrewLayout, ctx: &Context<'_>) -> ScrewForm {
+        let objective = ctx.task.objective;
+        let minmax = objective == Objective::MinMaxNormal;
+        let nv = layout.n_vars;
+        let z_col = minmax.then_some(nv);
+        let t0 = layout.load_term(&ctx.scaling, ctx.external);
+        let mut p = Program::new(nv + usize::from(minmax), 0);
+        for (i, sc) in ctx.contacts.iter().enumerate() {
+            let extra =
+                usize::from(sc.lo > 0.0) + usize::from(sc.hi.is_some()) + usize::from(minmax);
+            let d = layout.kinds[i].vars();
+            let mut cones = vec![Cone::Soc(d)];
+            if extra > 0 {
+                cones.push(Cone::Nonneg(extra));
+            }
+            let mut blk = p.push_block(0, &cones);
+            blk.a_global(0, i, -1.0);
+            for (r, e) in [sc.e1, sc.e2].iter().enumerate() {
+                let inv = 1.0 / sc.mu;
+                blk.b(1 + r, inv * e.dot(&t0[i]));
+                for j in 0..nv {
+                    blk.a_global(1 + r, j, -inv * e.dot(&layout.cols[j][i]));
+                }
+            }
+            if let Some(b) = layout.b_col[i] {
+                blk.a_global(3, b, -1.0);
+            }
+            let mut row = d;
+            if sc.lo > 0.0 {
+                blk.a_global(row, i, -1.0);
+                blk.b(row, -sc.lo);
+                row += 1;
+            }
+            if let Some(hi) = sc.hi {
+                blk.a_global(row, i, 1.0);
+                blk.b(row, hi);
+                row += 1;
+            }
+            if let Some(z) = z_col {
+                blk.a_global(row, i, 1.0);
+                blk.a_global(row, z, -1.0);
+            }
+        }
+        let mut offset = 0.0;
+        match objective {
+            Objective::MinNormalSum => p.q_global[..3].fill(1.0),
+            Objective::MinMaxNormal => {
+                if let Some(z) = z_col {
+                    p.q_global[z] = 1.0;
+                }
+            }
+            Objective::MinForceNorm => {
+                // Σ n_i² + ‖t0_i + T_i x‖²: P = 2 (D + Σ T_iᵀ T_i), q = 2 Σ T_iᵀ t0_i.
+                let g = p.globals;
+                for j in 0..nv {
+                    for k in 0..nv {
+                        let tt: Real = (0..3)
+                            .map(|i| layout.cols[j][i].dot(&layout.cols[k][i]))
+                            .sum();
+                        let d = if j == k && j < 3 { 1.0 } else { 0.0 };
+                        p.p_global.put(j * g + k, 2.0 * (tt + d));
+                    }
+                    p.q_global[j] =
+                        2.0 * (0..3).map(|i| layout.cols[j][i].dot(&t0[i])).sum::<Real>();
+                }
+                offset = t0.iter().map(|t| t.norm_squared()).sum();
+                let mut certify = vec![0.0; g];
+                certify[..3].fill(1.0);
+                p.certify = Some(certify);
+            }
+        }
+        ScrewForm {
+            program: p,
+            t0,
+            offset,
+        }
+    }
+
+    /// Each contact's scaled local variables `(n, a1, a2, b)` for a solution
+    /// `x`: the tangential force from the §5 map, in the tangent basis.
+    pub(crate) fn locals(&self, layout: &ScrewLayout, ctx: &Context<'_>, x: &[Real]) -> Vec<Local> {
+        let at = |k: usize| x.get(k).copied().unwrap_or(Real::NAN);
+        ctx.contacts
+            .iter()
+            .enumerate()
+            .map(|(i, sc)| {
+                let t = (0..layout.n_vars).fold(self.t0[i], |t, j| t + layout.cols[j][i] * at(j));
+                Local::new(
+                    at(i),
+                    sc.e1.dot(&t) / sc.mu,
+                    sc.e2.dot(&t) / sc.mu,
+                    layout.b_col[i].map_or(0.0, at),
+                )
+            })
+            .collect()
+    }
+
+    /// The equilibrium multipliers `λ` (scaled) from the certificate `z` of
+    /// the cone rows: their tangential and torsion parts are `G_tᵀ λ`, with
+    /// `G_t` the scaled grasp-matrix columns of `a1, a2, b` (the normal
+    /// parts also carry the bound rows' multipliers, so they are not used).
+    fn multipliers(&self, layout: &ScrewLayout, ctx: &Context<'_>, z: &Point) -> Option<Vec<Real>> {
+        let mut rows: Vec<[Real; 6]> = Vec::new();
+        let mut rhs = Vec::new();
+        for (i, sc) in ctx.contacts.iter().enumerate() {
+            let g = sc.columns();
+            let duals = z.duals(&self.program, i);
+            let mut take = |k: usize, r: usize| -> Option<()> {
+                let col = g.column(k);
+                rows.push([col[0], col[1], col[2], col[3], col[4], col[5]]);
+                rhs.push(*duals.get(r)?);
+                Some(())
+            };
+            take(1, 1)?;
+            take(2, 2)?;
+            if layout.b_col[i].is_some() {
+                take(3, 3)?;
+            }
+        }
+        let a = nalgebra::DMatrix::from_fn(rows.len(), 6, |r, c| rows[r][c]);
+        let lambda = a
+            .svd(true, true)
+            .solve(&nalgebra::DVector::from_vec(rhs), 1e-14)
+            .ok()?;
+        Some(lambda.iter().copied().collect())
+    }
+
+    /// Judges an engine's outcome on this program.
+    pub(crate) fn judge(
+        &self,
+        layout: &ScrewLayout,
+        ctx: &Context<'_>,
+        outcome: &Outcome,
+    ) -> Status {
+        match outcome {
+            Outcome::Solved { point, .. } => {
+                conclude::optimum(ctx, self.locals(layout, ctx, &point.x))
+            }
+            Outcome::Infeasible { point } => conclude::escape(
+                ctx,
+                self.multipliers(layout, ctx, point)
+                    .and_then(|l| conclude::twist_from_multipliers(&ctx.scaling, &l)),
+            ),
+            Outcome::Unbounded { .. } => Status::SolverFailure(SolverTrouble::UnboundedObjective),
+            Outcome::Trouble(t) => Status::SolverFailure(*t),
+        }
+    }
+}

@@ -1,0 +1,562 @@
+//! Reading problem files: JSON text → a validated [`Problem`].
+//!
+//! The text is parsed into a JSON value first (serde_json, with the path of
+//! a syntax error or an overflowing number), then walked field by field:
+//! every fault is an [`InputError`] with its JSON path and a typed kind,
+//! and the walk goes on past a fault, so that one reading reports every
+//! error of a file. Decisions where the format is silent:
+//!
+//! - `friction` on a frictionless contact, and `torsional_friction` on a
+//!   point or frictionless one, are errors (a coefficient that would be
+//!   ignored is most likely a model name mistyped or forgotten).
+//! - An object's `rotation` is a 3×3 matrix, given as three rows
+//!   (`[[..],[..],[..]]`) or as nine numbers in row-major order; it must be
+//!   a proper rotation to within 1e-6 and is re-orthonormalised.
+//! - `format` must be the integer 1 (or absent); a later version is refused
+//!   with a message that says so, and nothing else is checked.
+//! - A file larger than [`MAX_FILE_BYTES`] is refused before it is read, and
+//!   JSON nested deeper than 128 levels is a syntax error (serde_json's
+//!   recursion limit), so no input exhausts memory or the stack.
+
+use std::io::Read;
+use std::path::Path as FsPath;
+
+use serde_json::{Map, Value};
+
+use super::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
+use crate::allocate::{Objective, Task};
+use crate::contact::{Contact, ContactModel};
+use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
+use crate::grasp::Grasp;
+use crate::math::{Matrix3, Real, Rotation3, Vector3};
+use crate::shape::{Shape, proper_rotation};
+use crate::spatial::Wrench;
+
+/// The fields of a problem.
+const PROBLEM_FIELDS: &[&str] = &[
+    "format",
+    "name",
+    "contacts",
+    "external_wrench",
+    "objective",
+    "friction_margin",
+    "object",
+];
+const CONTACT_FIELDS: &[&str] = &[
+    "position",
+    "normal",
+    "model",
+    "friction",
+    "torsional_friction",
+    "min_normal_force",
+    "max_normal_force",
+];
+const WRENCH_FIELDS: &[&str] = &["force", "torque"];
+const MODELS: &[&str] = &["frictionless", "point", "soft"];
+const SHAPES: &[&str] = &["sphere", "ellipsoid", "box", "cylinder"];
+
+/// The JSON type of a value, in words.
+pub(crate) fn json_type(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// A walk over a JSON document that collects every error it meets.
+#[derive(Default)]
+pub(crate) struct Walk {
+    pub errors: Vec<InputError>,
+}
+
+impl Walk {
+    /// Records an error; `None`, so that a reader can end with `?`.
+    pub(crate) fn fail<T>(&mut self, path: &str, kind: InputErrorKind) -> Option<T> {
+        self.errors.push(InputError::new(path, kind));
+        None
+    }
+
+    /// Records an [`InputError`] from a constructor, under `prefix`.
+    pub(crate) fn take<T>(&mut self, prefix: &str, r: Result<T, InputError>) -> Option<T> {
+        match r {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.errors.push(e.within(prefix));
+                None
+            }
+        }
+    }
+
+    /// `v` as an object with only `allowed` fields (unknown ones are errors).
+    pub(crate) fn object<'a>(
+        &mut self,
+        v: &'a Value,
+        path: &str,
+        expected: &'static str,
+        allowed: &'static [&'static str],
+    ) -> Option<&'a Map<String, Value>> {
+        let Value::Object(map) = v else {
+            return self.fail(
+                path,
+                InputErrorKind::WrongType {
+                    expected,
+                    found: json_type(v),
+                },
+            );
+        };
+        for key in map.keys() {
+            if !allowed.contains(&key.as_str()) {
+                self.errors.push(InputError::new(
+                    join_path(path, key),
+                    InputErrorKind::UnknownField { allowed },
+                ));
+            }
+        }
+        Some(map)
+    }
+
+    /// A required field's value, or an error that it is missing.
+    pub(crate) fn required<'a>(
+        &mut self,
+        value: Option<&'a Value>,
+        path: &str,
+    ) -> Option<&'a Value> {
+        match value {
+            Some(v) => Some(v),
+            None => self.fail(path, InputErrorKind::Missing),
+        }
+    }
+
+    /// A required three-vector.
+    pub(crate) fn required_vec3(&mut self, value: Option<&Value>, path: &str) -> Option<Vector3> {
+        self.required(value, path).and_then(|v| self.vec3(v, path))
+    }
+
+    /// A number.
+    pub(crate) fn number(&mut self, v: &Value, path: &str) -> Option<Real> {
+        match v.as_f64() {
+            Some(x) => Some(x),
+            None => self.fail(
+                path,
+                InputErrorKind::WrongType {
+                    expected: "a number",
+                    found: json_type(v),
+                },
+            ),
+        }
+    }
+
+    /// An optional number: `Some(None)` when absent, `None` on an error.
+    pub(crate) fn opt_number(&mut self, value: Option<&Value>, path: &str) -> Option<Option<Real>> {
+        match value {
+            None => Some(None),
+            Some(v) => self.number(v, path).map(Some),
+        }
+    }
+
+    /// An array of exactly `n` numbers.
+    pub(crate) fn numbers(&mut self, v: &Value, path: &str, n: usize) -> Option<Vec<Real>> {
+        let Value::Array(items) = v else {
+            return self.fail(
+                path,
+                InputErrorKind::WrongType {
+                    expected: "an array of numbers",
+                    found: json_type(v),
+                },
+            );
+        };
+        if items.len() != n {
+            return self.fail(
+                path,
+                InputErrorKind::WrongLength {
+                    expected: n,
+                    found: items.len(),
+                },
+            );
+        }
+        let mut out = Vec::with_capacity(n);
+        let mut ok = true;
+        for (i, item) in items.iter().enumerate() {
+            match self.number(item, &format!("{path}[{i}]")) {
+                Some(x) => out.push(x),
+                None => ok = false,
+            }
+        }
+        ok.then_some(out)
+    }
+
+    /// Three numbers as a vector.
+    pub(crate) fn vec3(&mut self, v: &Value, path: &str) -> Option<Vector3> {
+        self.numbers(v, path, 3)
+            .map(|x| Vector3::new(x[0], x[1], x[2]))
+    }
+
+    /// A string naming one of `allowed`.
+    pub(crate) fn name<'a>(
+        &mut self,
+        v: &'a Value,
+        path: &str,
+        allowed: &'static [&'static str],
+    ) -> Option<&'a str> {
+        let Value::String(s) = v else {
+            return self.fail(
+                path,
+                InputErrorKind::WrongType {
+                    expected: "a string",
+                    found: json_type(v),
+                },
+            );
+        };
+        if allowed.contains(&s.as_str()) {
+            Some(s)
+        } else {
+            self.fail(
+                path,
+                InputErrorKind::UnknownName {
+                    found: s.clone(),
+                    allowed,
+                },
+            )
+        }
+    }
+}
+
+fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
+    let map = walk.object(v, path, "a contact object", CONTACT_FIELDS)?;
+    let at = |name: &str| join_path(path, name);
+    let (mu_path, g_path) = (at("friction"), at("torsional_friction"));
+    let position = walk.required_vec3(map.get("position"), &at("position"));
+    let normal = walk.required_vec3(map.get("normal"), &at("normal"));
+    let model = match map.get("model") {
+        None => Some("point"),
+        Some(v) => walk.name(v, &at("model"), MODELS),
+    };
+    let friction = walk.opt_number(map.get("friction"), &mu_path);
+    let gamma = walk.opt_number(map.get("torsional_friction"), &g_path);
+    let lo = walk.opt_number(map.get("min_normal_force"), &at("min_normal_force"));
+    let hi = walk.opt_number(map.get("max_normal_force"), &at("max_normal_force"));
+    let (model, friction, gamma) = (model?, friction?, gamma?);
+    let refuse = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
+        if given.is_some() {
+            walk.errors
+                .push(InputError::new(path, InputErrorKind::NotForModel { model }));
+        }
+    };
+    let need = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
+        if given.is_none() {
+            walk.errors.push(InputError::new(
+                path,
+                InputErrorKind::RequiredForModel { model },
+            ));
+        }
+        given
+    };
+    let model = match model {
+        "frictionless" => {
+            refuse(walk, friction, &mu_path, "frictionless");
+            refuse(walk, gamma, &g_path, "frictionless");
+            (friction.is_none() && gamma.is_none()).then_some(ContactModel::Frictionless)
+        }
+        "soft" => {
+            let mu = need(walk, friction, &mu_path, "soft");
+            let g = need(walk, gamma, &g_path, "soft");
+            match (mu, g) {
+                (Some(friction), Some(torsional_friction)) => Some(ContactModel::Soft {
+                    friction,
+                    torsional_friction,
+                }),
+                _ => None,
+            }
+        }
+        _ => {
+            refuse(walk, gamma, &g_path, "point");
+            let mu = need(walk, friction, &mu_path, "point");
+            mu.filter(|_| gamma.is_none())
+                .map(|friction| ContactModel::Point { friction })
+        }
+    };
+    let (model, lo, hi) = (model?, lo?, hi?);
+    // Where the position or normal could not be read, their errors are
+    // recorded already: the rest is still checked, with valid stand-ins.
+    let (ok, p, n) = match (position, normal) {
+        (Some(p), Some(n)) => (true, p, n),
+        (p, n) => (false, p.unwrap_or_default(), n.unwrap_or_else(Vector3::z)),
+    };
+    let c = walk.take(path, Contact::new(p, n, model))?;
+    let c = walk.take(path, c.with_normal_force_bounds(lo.unwrap_or(0.0), hi))?;
+    ok.then_some(c)
+}
+
+fn wrench(walk: &mut Walk, v: &Value, path: &str) -> Option<Wrench> {
+    let map = walk.object(v, path, "a wrench object", WRENCH_FIELDS)?;
+    let force = walk.required_vec3(map.get("force"), &join_path(path, "force"));
+    let torque = match map.get("torque") {
+        None => Some(Vector3::zeros()),
+        Some(v) => walk.vec3(v, &join_path(path, "torque")),
+    };
+    let w = Wrench::new(force?, torque?);
+    walk.take(path, w.validate()).map(|_| w)
+}
+
+/// A rotation given as three rows or nine row-major numbers.
+fn rotation(walk: &mut Walk, v: Option<&Value>, path: &str) -> Option<Rotation3> {
+    let Some(v) = v else {
+        return Some(Rotation3::identity());
+    };
+    let numbers: Option<Vec<Real>> = match v.as_array() {
+        Some(rows) if rows.len() == 3 && rows.iter().all(Value::is_array) => {
+            let mut out = Vec::with_capacity(9);
+            for row in rows {
+                match row.as_array() {
+                    Some(r) if r.len() == 3 => out.extend(r.iter().map(Value::as_f64)),
+                    _ => out.push(None),
+                }
+            }
+            out.into_iter().collect()
+        }
+        Some(flat) if flat.len() == 9 => flat.iter().map(Value::as_f64).collect(),
+        _ => None,
+    };
+    match numbers {
+        Some(n) if n.len() == 9 => {
+            walk.take("", proper_rotation(path, &Matrix3::from_row_slice(&n)))
+        }
+        _ => walk.fail(path, InputErrorKind::Rotation(RotationFault::Shape)),
+    }
+}
+
+fn object(walk: &mut Walk, v: &Value) -> Option<Shape> {
+    const PATH: &str = "object";
+    let Value::Object(map) = v else {
+        return walk.fail(
+            PATH,
+            InputErrorKind::WrongType {
+                expected: "an object with a shape",
+                found: json_type(v),
+            },
+        );
+    };
+    let kind = match map.get("shape") {
+        None => return walk.fail("object.shape", InputErrorKind::Missing),
+        Some(s) => walk.name(s, "object.shape", SHAPES)?,
+    };
+    let allowed: &'static [&'static str] = match kind {
+        "sphere" => &["shape", "center", "radius"],
+        "ellipsoid" => &["shape", "center", "radii", "rotation"],
+        "box" => &["shape", "center", "half_extents", "rotation"],
+        _ => &["shape", "center", "axis", "radius", "half_height"],
+    };
+    let map = walk.object(v, PATH, "an object with a shape", allowed)?;
+    let vector =
+        |walk: &mut Walk, name: &str| walk.required_vec3(map.get(name), &join_path(PATH, name));
+    let scalar = |walk: &mut Walk, name: &str| {
+        let path = join_path(PATH, name);
+        walk.required(map.get(name), &path)
+            .and_then(|v| walk.number(v, &path))
+    };
+    let center = vector(walk, "center");
+    let shape = match kind {
+        "sphere" => {
+            let radius = scalar(walk, "radius");
+            Shape::sphere(center?, radius?)
+        }
+        "ellipsoid" => {
+            let radii = vector(walk, "radii");
+            let r = rotation(walk, map.get("rotation"), "object.rotation");
+            Shape::ellipsoid(center?, radii?, r?)
+        }
+        "box" => {
+            let half = vector(walk, "half_extents");
+            let r = rotation(walk, map.get("rotation"), "object.rotation");
+            Shape::cuboid(center?, half?, r?)
+        }
+        _ => {
+            let axis = vector(walk, "axis");
+            let radius = scalar(walk, "radius");
+            let half_height = scalar(walk, "half_height");
+            Shape::cylinder(center?, axis?, radius?, half_height?)
+        }
+    };
+    walk.take("", shape)
+}
+
+/// `format`: absent or the integer 1. `Err` ends the reading (a later
+/// format's fields are not this one's to judge).
+fn format_version(v: Option<&Value>) -> Result<(), InputError> {
+    let Some(v) = v else {
+        return Ok(());
+    };
+    match v.as_u64() {
+        Some(FORMAT_VERSION) => Ok(()),
+        Some(n) if n > FORMAT_VERSION => Err(InputError::new(
+            "format",
+            InputErrorKind::NewerFormat { found: n },
+        )),
+        _ => Err(InputError::new(
+            "format",
+            InputErrorKind::BadFormat {
+                found: v.to_string(),
+            },
+        )),
+    }
+}
+
+/// The problem of a parsed document, or every error in it.
+fn problem(doc: &Value) -> Result<Problem, ProblemError> {
+    let mut walk = Walk::default();
+    let Some(map) = walk.object(doc, "", "a JSON object (problem format 1)", PROBLEM_FIELDS) else {
+        return Err(ProblemError::Fields(walk.errors));
+    };
+    format_version(map.get("format"))?;
+    let name = match map.get("name") {
+        None => Some(None),
+        Some(Value::String(s)) => Some(Some(s.clone())),
+        Some(v) => walk.fail(
+            "name",
+            InputErrorKind::WrongType {
+                expected: "a string",
+                found: json_type(v),
+            },
+        ),
+    };
+    let contacts = match map.get("contacts") {
+        None => walk.fail("contacts", InputErrorKind::Missing),
+        Some(Value::Array(items)) if items.is_empty() => {
+            walk.fail("contacts", InputErrorKind::Empty)
+        }
+        Some(Value::Array(items)) => {
+            let read: Vec<Option<Contact>> = items
+                .iter()
+                .enumerate()
+                .map(|(i, c)| contact(&mut walk, c, &format!("contacts[{i}]")))
+                .collect();
+            read.into_iter().collect::<Option<Vec<_>>>()
+        }
+        Some(v) => walk.fail(
+            "contacts",
+            InputErrorKind::WrongType {
+                expected: "an array of contacts",
+                found: json_type(v),
+            },
+        ),
+    };
+    let grasp = contacts.and_then(|cs| walk.take("", Grasp::new(cs)));
+    let external = match map.get("external_wrench") {
+        None => walk.fail("external_wrench", InputErrorKind::Missing),
+        Some(v) => wrench(&mut walk, v, "external_wrench"),
+    };
+    let objective = match map.get("objective") {
+        None => Some(Objective::default()),
+        Some(v) => walk
+            .name(v, "objective", &Objective::NAMES)
+            .and_then(Objective::from_name),
+    };
+    let margin = match map.get("friction_margin") {
+        None => Some(0.0),
+        Some(v) => walk.number(v, "friction_margin"),
+    };
+    let task = match (objective, margin) {
+        (Some(objective), Some(margin)) => {
+            let task = Task::new(objective).with_friction_margin(margin);
+            walk.take("", task.validate()).map(|_| task)
+        }
+        _ => None,
+    };
+    let object = match map.get("object") {
+        None => Some(None),
+        Some(v) => object(&mut walk, v).map(Some),
+    };
+    match (name, grasp, external, task, object) {
+        (Some(name), Some(grasp), Some(external), Some(task), Some(object))
+            if walk.errors.is_empty() =>
+        {
+            Ok(Problem {
+                name,
+                grasp,
+                external,
+                task,
+                object,
+            })
+        }
+        _ => Err(ProblemError::Fields(walk.errors)),
+    }
+}
+
+/// Strips serde_json's " at line L column C" suffix (reported separately).
+fn bare_message(e: &serde_json::Error) -> String {
+    let s = e.to_string();
+    match s.rfind(" at line ") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
+
+impl Problem {
+    /// Reads a problem from JSON text: the problem, or every error in it.
+    pub fn from_json(text: &str) -> Result<Problem, ProblemError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let doc: Value = match serde_path_to_error::deserialize(&mut de) {
+            Ok(doc) => doc,
+            Err(err) => {
+                let path = err.path().to_string();
+                let inner = err.into_inner();
+                return Err(ProblemError::Syntax {
+                    line: inner.line(),
+                    column: inner.column(),
+                    path: (path != ".").then_some(path),
+                    message: bare_message(&inner),
+                });
+            }
+        };
+        if let Err(e) = de.end() {
+            return Err(ProblemError::Syntax {
+                line: e.line(),
+                column: e.column(),
+                path: None,
+                message: bare_message(&e),
+            });
+        }
+        problem(&doc)
+    }
+
+    /// Reads a problem file, refusing directories and files larger than
+    /// [`MAX_FILE_BYTES`] before reading them.
+    pub fn from_file(path: &FsPath) -> Result<Problem, FileError> {
+        let wrap = |error: ProblemError| FileError {
+            file: path.display().to_string(),
+            error,
+        };
+        let text = read_limited(path).map_err(|e| wrap(ProblemError::Io(e)))?;
+        Problem::from_json(&text).map_err(wrap)
+    }
+}
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`].
+pub fn read_limited(path: &FsPath) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        _ => e.to_string(),
+    })?;
+    if meta.is_dir() {
+        return Err("is a directory, not a problem file".to_string());
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(format!(
+            "is {} bytes, more than the {} MiB a problem file may have",
+            meta.len(),
+            MAX_FILE_BYTES >> 20
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::InvalidData => "is not UTF-8 text".to_string(),
+            _ => e.to_string(),
+        })?;
+    Ok(text)
+}

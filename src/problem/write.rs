@@ -1,0 +1,344 @@
+//! Writing: a problem back to format-1 JSON, and the solution object of
+//! an allocation (the format's solution table, plus `escape_twist` and the
+//! `solver` object's `path`, `engine`, `fallback`, `attempts` and `trouble`).
+
+use std::fmt;
+
+use serde::Serialize;
+
+use super::{FORMAT_VERSION, Problem};
+use crate::allocate::{Allocation, AnalyticComparison, Status, compare_with_analytic};
+use crate::closed_form::AnalyticError;
+use crate::contact::ContactModel;
+use crate::math::{Real, Rotation3, Vector3};
+use crate::shape::Shape;
+
+/// One contact of a solution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactOut {
+    /// `f_i` (N).
+    pub force: [Real; 3],
+    /// `τ_i` (N·m).
+    pub torsion: Real,
+    /// `n_i` (N).
+    pub normal_force: Real,
+    /// `t_i` (N).
+    pub tangential_force: [Real; 3],
+    /// 0 to 1.
+    pub friction_usage: Real,
+}
+
+/// The `solver` object of a solution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolverOut {
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Wall time of the allocation (s).
+    pub solve_time_s: Real,
+    /// `screw`, `general`, `zero_load` or `coincident_contacts`.
+    pub path: &'static str,
+    /// Why a three-contact grasp did not take the screw path (a code such
+    /// as `coplanar_normals`), else null.
+    pub fallback: Option<&'static str>,
+    /// Solver runs, of every engine (0 when nothing was solved).
+    pub attempts: u32,
+    /// Which solver answered: `structured` (our own interior-point method),
+    /// `clarabel`, or `none` (an exact answer, or no conclusion).
+    pub engine: &'static str,
+    /// For `solver_failure`: what went wrong.
+    pub trouble: Option<String>,
+}
+
+/// A twist in the solution: angular velocity (rad/s) and the velocity of
+/// the body point at the frame origin (m/s), normalised as
+/// [`crate::allocate::Certificate::twist`]. A certificate, not a motion.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TwistOut {
+    /// ω.
+    pub angular: [Real; 3],
+    /// v(o).
+    pub linear: [Real; 3],
+}
+
+/// The `analytic` object (three contacts).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AnalyticOut {
+    /// `ok`, or why the closed forms do not apply.
+    pub status: &'static str,
+    /// `[[x_i, y_i], ...]`.
+    pub dual_multipliers: Option<Vec<[Real; 2]>>,
+    /// `x_i` (N).
+    pub normal_forces: Option<[Real; 3]>,
+    /// §5 friction forces (N).
+    pub tangential_forces: Option<[[Real; 3]; 3]>,
+    /// Per contact; null where the normal force is not positive.
+    pub friction_usage: Option<[Option<Real>; 3]>,
+    /// `Σ x_i` (N).
+    pub normal_sum: Option<Real>,
+    /// Largest §5-vs-optimiser tangential difference (N); null without optimum.
+    pub optimum_check: Option<Real>,
+}
+
+/// A solution, exactly as the format's solution table lists it, plus
+/// `escape_twist` (the verified certificate of an infeasible problem, null
+/// otherwise) and the `solver` object's `path`, `fallback`, `attempts` and
+/// `trouble`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolutionOut {
+    /// Echoed from the problem.
+    pub name: Option<String>,
+    /// `optimal`, `infeasible` or `solver_failure`.
+    pub status: &'static str,
+    /// The objective used.
+    pub objective: &'static str,
+    /// Null unless optimal.
+    pub objective_value: Option<Real>,
+    /// Per contact; empty unless optimal.
+    pub contacts: Vec<ContactOut>,
+    /// Largest absolute component of `Σ w_i + w_ext`; null unless optimal.
+    pub residual: Option<Real>,
+    /// Iterations, time, path.
+    pub solver: SolverOut,
+    /// The verified certificate of infeasibility, when infeasible.
+    pub escape_twist: Option<TwistOut>,
+    /// For exactly three contacts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub analytic: Option<AnalyticOut>,
+}
+
+fn arr(v: &Vector3) -> [Real; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl AnalyticOut {
+    fn from(result: Result<AnalyticComparison, AnalyticError>) -> AnalyticOut {
+        match result {
+            Ok(c) => AnalyticOut {
+                status: "ok",
+                dual_multipliers: Some(
+                    c.analytic
+                        .dual_multipliers
+                        .iter()
+                        .map(|d| [d.re, d.du])
+                        .collect(),
+                ),
+                normal_forces: Some(c.analytic.normal_forces),
+                tangential_forces: Some(c.analytic.tangential_forces.map(|t| arr(&t))),
+                friction_usage: Some(c.analytic.friction_usage),
+                normal_sum: Some(c.analytic.normal_sum),
+                optimum_check: c.optimum_check,
+            },
+            Err(e) => AnalyticOut {
+                status: e.code(),
+                dual_multipliers: None,
+                normal_forces: None,
+                tangential_forces: None,
+                friction_usage: None,
+                normal_sum: None,
+                optimum_check: None,
+            },
+        }
+    }
+}
+
+impl SolutionOut {
+    /// The solution of `problem` given its allocation.
+    pub fn new(problem: &Problem, a: &Allocation) -> SolutionOut {
+        let optimum = a.optimum();
+        SolutionOut {
+            name: problem.name.clone(),
+            status: a.status.name(),
+            objective: a.objective.name(),
+            objective_value: optimum.map(|o| o.objective_value),
+            contacts: a
+                .contacts()
+                .iter()
+                .map(|c| ContactOut {
+                    force: arr(&c.force),
+                    torsion: c.torsion,
+                    normal_force: c.normal_force,
+                    tangential_force: arr(&c.tangential_force),
+                    friction_usage: c.friction_usage,
+                })
+                .collect(),
+            residual: optimum.map(|o| o.residual),
+            solver: SolverOut {
+                iterations: a.solver.iterations,
+                solve_time_s: a.solver.solve_time.as_secs_f64(),
+                path: a.solver.path.name(),
+                fallback: a.solver.path.fallback().map(|f| f.code()),
+                attempts: a.solver.attempts,
+                engine: a.solver.engine.name(),
+                trouble: match &a.status {
+                    Status::SolverFailure(t) => Some(t.to_string()),
+                    _ => None,
+                },
+            },
+            escape_twist: a.certificate().map(|c| TwistOut {
+                angular: arr(&c.twist.angular),
+                linear: arr(&c.twist.linear),
+            }),
+            analytic: compare_with_analytic(
+                &problem.grasp,
+                &problem.external,
+                problem.task.friction_margin,
+                a,
+            )
+            .map(AnalyticOut::from),
+        }
+    }
+}
+
+impl fmt::Display for SolutionOut {
+    /// One line of JSON.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match serde_json::to_string(self) {
+            Ok(s) => f.write_str(&s),
+            Err(_) => Err(fmt::Error),
+        }
+    }
+}
+
+/// A contact as written to a problem file.
+#[derive(Serialize)]
+struct ContactFileOut {
+    position: [Real; 3],
+    normal: [Real; 3],
+    model: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    friction: Option<Real>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    torsional_friction: Option<Real>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    min_normal_force: Option<Real>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_normal_force: Option<Real>,
+}
+
+#[derive(Serialize)]
+struct WrenchFileOut {
+    force: [Real; 3],
+    torque: [Real; 3],
+}
+
+#[derive(Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+enum ObjectFileOut {
+    Sphere {
+        center: [Real; 3],
+        radius: Real,
+    },
+    Ellipsoid {
+        center: [Real; 3],
+        radii: [Real; 3],
+        rotation: [[Real; 3]; 3],
+    },
+    Box {
+        center: [Real; 3],
+        half_extents: [Real; 3],
+        rotation: [[Real; 3]; 3],
+    },
+    Cylinder {
+        center: [Real; 3],
+        axis: [Real; 3],
+        radius: Real,
+        half_height: Real,
+    },
+}
+
+#[derive(Serialize)]
+struct ProblemFileOut {
+    format: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    contacts: Vec<ContactFileOut>,
+    external_wrench: WrenchFileOut,
+    objective: &'static str,
+    friction_margin: Real,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    object: Option<ObjectFileOut>,
+}
+
+fn rows(r: &Rotation3) -> [[Real; 3]; 3] {
+    let m = r.matrix();
+    [0, 1, 2].map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]])
+}
+
+impl Problem {
+    /// The problem as a format-1 JSON value (numbers in shortest round-trip
+    /// form, so reading it back gives the same problem).
+    pub fn to_json(&self) -> serde_json::Value {
+        let contacts = self
+            .grasp
+            .contacts()
+            .iter()
+            .map(|c| {
+                let (mu, gamma) = match c.model {
+                    ContactModel::Frictionless => (None, None),
+                    ContactModel::Point { friction } => (Some(friction), None),
+                    ContactModel::Soft {
+                        friction,
+                        torsional_friction,
+                    } => (Some(friction), Some(torsional_friction)),
+                };
+                ContactFileOut {
+                    position: arr(&c.position),
+                    normal: arr(&c.normal),
+                    model: c.model.name(),
+                    friction: mu,
+                    torsional_friction: gamma,
+                    min_normal_force: (c.min_normal_force > 0.0).then_some(c.min_normal_force),
+                    max_normal_force: c.max_normal_force,
+                }
+            })
+            .collect();
+        let object = self.object.as_ref().map(|s| match s {
+            Shape::Sphere { center, radius } => ObjectFileOut::Sphere {
+                center: arr(center),
+                radius: *radius,
+            },
+            Shape::Ellipsoid {
+                center,
+                radii,
+                rotation,
+            } => ObjectFileOut::Ellipsoid {
+                center: arr(center),
+                radii: arr(radii),
+                rotation: rows(rotation),
+            },
+            Shape::Box {
+                center,
+                half_extents,
+                rotation,
+            } => ObjectFileOut::Box {
+                center: arr(center),
+                half_extents: arr(half_extents),
+                rotation: rows(rotation),
+            },
+            Shape::Cylinder {
+                center,
+                axis,
+                radius,
+                half_height,
+            } => ObjectFileOut::Cylinder {
+                center: arr(center),
+                axis: arr(axis),
+                radius: *radius,
+                half_height: *half_height,
+            },
+        });
+        let out = ProblemFileOut {
+            format: FORMAT_VERSION,
+            name: self.name.clone(),
+            contacts,
+            external_wrench: WrenchFileOut {
+                force: arr(&self.external.force),
+                torque: arr(&self.external.torque),
+            },
+            objective: self.task.objective.name(),
+            friction_margin: self.task.friction_margin,
+            object,
+        };
+        serde_json::to_value(out).unwrap_or(serde_json::Value::Null)
+    }
+}
