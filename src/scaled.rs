@@ -181,6 +181,16 @@ impl Kind {
         }
     }
 
+    /// Its variables, in program order (`n`, then `a1, a2`, then `b`, as
+    /// present), as local coordinates; what is missing reads as NaN.
+    pub fn expand(self, values: &[Real]) -> Local {
+        let mut v = Local::zeros();
+        for k in 0..self.vars() {
+            v[self.local_index(k)] = values.get(k).copied().unwrap_or(Real::NAN);
+        }
+        v
+    }
+
     /// The mask of the local coordinates it has (1) and lacks (0).
     pub fn mask(self) -> Local {
         let f = Real::from(u8::from(self.has_friction()));

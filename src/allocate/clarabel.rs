@@ -93,38 +93,30 @@ impl Sparse {
         let n = program.variables();
         let m = m_eq + program.block_rows();
         // Row order: equalities, then SOC rows block by block, then nonneg rows.
-        let mut row_of = vec![0; m];
-        for (k, r) in row_of.iter_mut().enumerate().take(m_eq) {
-            *r = k;
-        }
+        let mut row_of: Vec<usize> = (0..m).collect();
         let mut next = m_eq;
         let mut socs = Vec::new();
-        for (k, blk) in program.blocks.iter().enumerate() {
-            let mut r = blk.row;
-            for cone in program.cones_of(k) {
-                if let Cone::Soc(d) = cone {
-                    for j in 0..*d {
-                        row_of[m_eq + r + j] = next + j;
+        let mut place = |soc: bool, row_of: &mut Vec<usize>, socs: &mut Vec<usize>| {
+            for (k, blk) in program.blocks.iter().enumerate() {
+                let mut r = m_eq + blk.row;
+                for cone in program.cones_of(k) {
+                    let d = cone.dim();
+                    if matches!(cone, Cone::Soc(_)) == soc {
+                        for (j, slot) in row_of[r..r + d].iter_mut().enumerate() {
+                            *slot = next + j;
+                        }
+                        next += d;
+                        if soc {
+                            socs.push(d);
+                        }
                     }
-                    next += d;
-                    socs.push(*d);
+                    r += d;
                 }
-                r += cone.dim();
             }
-        }
-        let nonneg_start = next;
-        for (k, blk) in program.blocks.iter().enumerate() {
-            let mut r = blk.row;
-            for cone in program.cones_of(k) {
-                if let Cone::Nonneg(d) = cone {
-                    for j in 0..*d {
-                        row_of[m_eq + r + j] = next + j;
-                    }
-                    next += d;
-                }
-                r += cone.dim();
-            }
-        }
+            next
+        };
+        let nonneg_start = place(true, &mut row_of, &mut socs);
+        let next = place(false, &mut row_of, &mut socs);
         let mut cones = Vec::with_capacity(socs.len() + 2);
         if m_eq > 0 {
             cones.push(SupportedConeT::ZeroConeT(m_eq));

@@ -8,6 +8,7 @@ use super::general::wrench_space::WrenchSpace;
 use super::program::{Point, Program};
 use super::screw::layout::ScrewLayout;
 use super::screw::program::ScrewForm;
+use super::settings::Objective;
 use super::solution::Status;
 use crate::scaled::Local;
 
@@ -27,7 +28,7 @@ impl<'a> Formulation<'a> {
     /// space for the linear ones, contact-force space for the quadratic one.
     pub(crate) fn general(ctx: &Context<'_>) -> Formulation<'a> {
         match ctx.task.objective {
-            super::Objective::MinForceNorm => Formulation::Contact(ContactSpace::new(ctx)),
+            Objective::MinForceNorm => Formulation::Contact(ContactSpace::new(ctx)),
             _ => Formulation::Wrench(WrenchSpace::new(ctx)),
         }
     }

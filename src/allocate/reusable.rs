@@ -35,7 +35,7 @@ use super::dispatch::{self, Choice, Plan};
 use super::formulation::Formulation;
 use super::general::contact_space::ContactSpace;
 use super::general::wrench_space::{WrenchSpace, dual_slacks};
-use super::screw::dense_ipm::DenseSolution;
+use super::screw::dense_ipm::{DenseProgram, DenseSolution};
 use super::screw::program::ScrewForm;
 use super::settings::{EngineChoice, Objective, Settings, Task};
 use super::solution::{AllocateError, Allocation, Engine, Status};
@@ -139,80 +139,22 @@ impl ReusableAllocator {
             return Ok(a);
         }
         let ctx = Context::new(&self.grasp, external, self.task);
+        let kept = Kept {
+            solver: &mut self.solver,
+            builds: &mut self.builds,
+            settings: &self.settings,
+        };
         let first = match &self.plan.choice {
             Choice::Screw(layout, dense) => {
                 let f = Formulation::Screw(layout, ScrewForm::new(layout, &ctx));
-                // The dense method first, from the last cycle's optimum; the
-                // kept clarabel solver where it does not conclude.
-                let tried = match (dense, self.settings.engine) {
-                    (Some(d), EngineChoice::Auto) => Some(solve::dense(
-                        &f,
-                        d,
-                        &ctx,
-                        &self.settings,
-                        self.warm.as_ref(),
-                    )),
-                    _ => None,
-                };
-                match tried {
-                    Some(Ok(solved)) => {
-                        self.warm = solved.warm.clone();
-                        Ok(solved)
-                    }
-                    other => {
-                        self.warm = None;
-                        let spent = match other {
-                            Some(Err(spent)) => spent,
-                            _ => 0,
-                        };
-                        attempt(&mut self.solver, &mut self.builds, &f, &ctx, &self.settings)
-                            .map(|(mut run, _)| {
-                                run.iterations = run.iterations.saturating_add(spent);
-                                run.attempts = run.attempts.saturating_add(u32::from(spent > 0));
-                                clarabel_solved(run)
-                            })
-                            .map_err(|more| more.saturating_add(spent))
-                    }
-                }
+                screw_cycle(&f, dense.as_ref(), &mut self.warm, kept, &ctx)
             }
             Choice::General => match self.task.objective {
                 Objective::MinForceNorm => {
                     let f = Formulation::Contact(ContactSpace::new(&ctx));
-                    attempt(&mut self.solver, &mut self.builds, &f, &ctx, &self.settings)
-                        .map(|(run, _)| clarabel_solved(run))
+                    kept.attempt(&f, &ctx).map(|(run, _)| clarabel_solved(run))
                 }
-                _ => {
-                    let screened = self
-                        .screen
-                        .as_mut()
-                        .and_then(|sc| try_screen(sc, &ctx, &self.settings, &mut self.builds));
-                    match screened {
-                        Some(run) => {
-                            self.screened = self.screened.saturating_add(1);
-                            Ok(clarabel_solved(run))
-                        }
-                        None => {
-                            let f = Formulation::Wrench(WrenchSpace::new(&ctx));
-                            let full = attempt(
-                                &mut self.solver,
-                                &mut self.builds,
-                                &f,
-                                &ctx,
-                                &self.settings,
-                            );
-                            // A new support from the full answer.
-                            self.screen = match &full {
-                                Ok((run, Outcome::Solved { point, .. })) => {
-                                    support_of(run, &ctx, &point.x)
-                                        .and_then(|s| Screen::new(&self.grasp, s))
-                                        .map(Box::new)
-                                }
-                                _ => None,
-                            };
-                            full.map(|(run, _)| clarabel_solved(run))
-                        }
-                    }
-                }
+                _ => wrench_cycle(&mut self.screen, &mut self.screened, kept, &ctx),
             },
         };
         let mut a = match first {
@@ -343,6 +285,82 @@ fn try_screen(
         iterations: run.iterations,
         attempts: 1,
     })
+}
+
+/// A kept clarabel solver, the count of solvers built, and the settings.
+struct Kept<'a> {
+    solver: &'a mut Option<Solver>,
+    builds: &'a mut u32,
+    settings: &'a Settings,
+}
+
+impl Kept<'_> {
+    /// One attempt with the kept solver, given this cycle's program (or a
+    /// new solver when there is none or its pattern differs): `Ok` with the
+    /// run and clarabel's outcome when conclusive, `Err(iterations spent)`
+    /// otherwise.
+    fn attempt(self, f: &Formulation<'_>, ctx: &Context<'_>) -> Result<(Run, Outcome), u32> {
+        attempt(self.solver, self.builds, f, ctx, self.settings)
+    }
+}
+
+/// One screw-path cycle: the dense method from the last cycle's optimum,
+/// the kept clarabel solver where it does not conclude.
+fn screw_cycle(
+    f: &Formulation<'_>,
+    dense: Option<&DenseProgram>,
+    warm: &mut Option<DenseSolution>,
+    kept: Kept<'_>,
+    ctx: &Context<'_>,
+) -> Result<Solved, u32> {
+    let tried = match (dense, kept.settings.engine) {
+        (Some(d), EngineChoice::Auto) => {
+            Some(solve::dense(f, d, ctx, kept.settings, warm.as_ref()))
+        }
+        _ => None,
+    };
+    let spent = match tried {
+        Some(Ok(solved)) => {
+            warm.clone_from(&solved.warm);
+            return Ok(solved);
+        }
+        Some(Err(spent)) => spent,
+        None => 0,
+    };
+    *warm = None;
+    kept.attempt(f, ctx)
+        .map(|(mut run, _)| {
+            run.iterations = run.iterations.saturating_add(spent);
+            run.attempts = run.attempts.saturating_add(u32::from(tried.is_some()));
+            clarabel_solved(run)
+        })
+        .map_err(|more| more.saturating_add(spent))
+}
+
+/// One wrench-space cycle: the screened support where it answers, else the
+/// whole program with the kept solver, whose answer gives the next support.
+fn wrench_cycle(
+    screen: &mut Option<Box<Screen>>,
+    screened: &mut u32,
+    kept: Kept<'_>,
+    ctx: &Context<'_>,
+) -> Result<Solved, u32> {
+    let answered = screen
+        .as_mut()
+        .and_then(|sc| try_screen(sc, ctx, kept.settings, &mut *kept.builds));
+    if let Some(run) = answered {
+        *screened = screened.saturating_add(1);
+        return Ok(clarabel_solved(run));
+    }
+    let f = Formulation::Wrench(WrenchSpace::new(ctx));
+    let full = kept.attempt(&f, ctx);
+    *screen = match &full {
+        Ok((run, Outcome::Solved { point, .. })) => support_of(run, ctx, &point.x)
+            .and_then(|s| Screen::new(ctx.grasp, s))
+            .map(Box::new),
+        _ => None,
+    };
+    full.map(|(run, _)| clarabel_solved(run))
 }
 
 /// One attempt with the kept solver, given this cycle's program (or a new

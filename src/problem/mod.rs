@@ -1,109 +1,15 @@
 //! Problem files (format 1, the problem-format document) and solutions.
 //!
-//! [`Problem::from_json`] reads (`read.rs`): strictly, every error named by
-//! its JSON path, all of a file's errors at once. [`Problem::to_json`] and
-//! [`SolutionOut`] write (`write.rs`). Decisions where the format is silent
-//! are listed in `read.rs` and the README.
+//! `types.rs` holds the problem and its errors; [`Problem::from_json`]
+//! reads (`read.rs`): strictly, every error named by its JSON path, all of
+//! a file's errors at once. [`Problem::to_json`] and [`SolutionOut`] write
+//! (`write.rs`). Decisions where the format is silent are listed in
+//! `read.rs` and the README.
 
 mod read;
+mod types;
 mod write;
 
 pub use read::read_limited;
+pub use types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
 pub use write::{AnalyticOut, ContactOut, SolutionOut, SolverOut, TwistOut};
-
-use crate::allocate::Task;
-use crate::error::InputError;
-use crate::grasp::Grasp;
-use crate::shape::Shape;
-use crate::spatial::Wrench;
-
-/// The format version this build reads and writes.
-pub const FORMAT_VERSION: u64 = 1;
-
-/// The largest problem file read (64 MiB: about 300 000 contacts written
-/// out in full, three times [`crate::MAX_CONTACTS`]).
-pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
-
-/// A problem read from a file: the grasp, the load, the task.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
-    /// `name`, echoed in the solution.
-    pub name: Option<String>,
-    /// The contacts.
-    pub grasp: Grasp,
-    /// `external_wrench`: what the world applies (N, N·m about the origin).
-    pub external: Wrench,
-    /// `objective` and `friction_margin`.
-    pub task: Task,
-    /// `object`, for locating a third contact.
-    pub object: Option<Shape>,
-}
-
-/// Why a problem could not be read.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum ProblemError {
-    /// The file could not be read (missing, a directory, too large, not UTF-8).
-    #[error("{0}")]
-    Io(String),
-    /// The text is not JSON (or a number in it overflows): where and why.
-    #[error("{}{message} (line {line}, column {column})", path.as_ref().map(|p| format!("{p}: ")).unwrap_or_default())]
-    Syntax {
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// The JSON path where it happened, when inside the document.
-        path: Option<String>,
-        /// What the parser expected (serde_json's words).
-        message: String,
-    },
-    /// Fields that are missing, of the wrong type, or invalid: every one
-    /// found, in document order.
-    #[error("{}", .0.first().map(|e| e.to_string()).unwrap_or_default())]
-    Fields(Vec<InputError>),
-}
-
-impl ProblemError {
-    /// Every error, one line each (a syntax error is one).
-    pub fn lines(&self) -> Vec<String> {
-        match self {
-            ProblemError::Fields(errors) => errors.iter().map(|e| e.to_string()).collect(),
-            other => vec![other.to_string()],
-        }
-    }
-
-    /// The field errors (none for an unreadable or unparsable file).
-    pub fn fields(&self) -> &[InputError] {
-        match self {
-            ProblemError::Fields(errors) => errors,
-            _ => &[],
-        }
-    }
-}
-
-impl From<InputError> for ProblemError {
-    fn from(e: InputError) -> ProblemError {
-        ProblemError::Fields(vec![e])
-    }
-}
-
-/// A [`ProblemError`] with the file it came from: `FILE: what`.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{file}: {error}")]
-pub struct FileError {
-    /// The file as given.
-    pub file: String,
-    /// What is wrong with it.
-    pub error: ProblemError,
-}
-
-impl FileError {
-    /// Every error of the file, one line each, each prefixed by the file.
-    pub fn lines(&self) -> Vec<String> {
-        self.error
-            .lines()
-            .into_iter()
-            .map(|l| format!("{}: {l}", self.file))
-            .collect()
-    }
-}

@@ -23,7 +23,7 @@ use std::path::Path as FsPath;
 
 use serde_json::{Map, Value};
 
-use super::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
+use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
 use crate::allocate::{Objective, Task};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
@@ -74,6 +74,22 @@ pub(crate) struct Walk {
 }
 
 impl Walk {
+    /// Records that `v` at `path` is not `expected`; `None`.
+    pub(crate) fn wrong_type<T>(
+        &mut self,
+        v: &Value,
+        path: &str,
+        expected: &'static str,
+    ) -> Option<T> {
+        self.fail(
+            path,
+            InputErrorKind::WrongType {
+                expected,
+                found: json_type(v),
+            },
+        )
+    }
+
     /// Records an error; `None`, so that a reader can end with `?`.
     pub(crate) fn fail<T>(&mut self, path: &str, kind: InputErrorKind) -> Option<T> {
         self.errors.push(InputError::new(path, kind));
@@ -100,13 +116,7 @@ impl Walk {
         allowed: &'static [&'static str],
     ) -> Option<&'a Map<String, Value>> {
         let Value::Object(map) = v else {
-            return self.fail(
-                path,
-                InputErrorKind::WrongType {
-                    expected,
-                    found: json_type(v),
-                },
-            );
+            return self.wrong_type(v, path, expected);
         };
         for key in map.keys() {
             if !allowed.contains(&key.as_str()) {
@@ -140,13 +150,7 @@ impl Walk {
     pub(crate) fn number(&mut self, v: &Value, path: &str) -> Option<Real> {
         match v.as_f64() {
             Some(x) => Some(x),
-            None => self.fail(
-                path,
-                InputErrorKind::WrongType {
-                    expected: "a number",
-                    found: json_type(v),
-                },
-            ),
+            None => self.wrong_type(v, path, "a number"),
         }
     }
 
@@ -161,13 +165,7 @@ impl Walk {
     /// An array of exactly `n` numbers.
     pub(crate) fn numbers(&mut self, v: &Value, path: &str, n: usize) -> Option<Vec<Real>> {
         let Value::Array(items) = v else {
-            return self.fail(
-                path,
-                InputErrorKind::WrongType {
-                    expected: "an array of numbers",
-                    found: json_type(v),
-                },
-            );
+            return self.wrong_type(v, path, "an array of numbers");
         };
         if items.len() != n {
             return self.fail(
@@ -203,13 +201,7 @@ impl Walk {
         allowed: &'static [&'static str],
     ) -> Option<&'a str> {
         let Value::String(s) = v else {
-            return self.fail(
-                path,
-                InputErrorKind::WrongType {
-                    expected: "a string",
-                    found: json_type(v),
-                },
-            );
+            return self.wrong_type(v, path, "a string");
         };
         if allowed.contains(&s.as_str()) {
             Some(s)
@@ -332,13 +324,7 @@ fn rotation(walk: &mut Walk, v: Option<&Value>, path: &str) -> Option<Rotation3>
 fn object(walk: &mut Walk, v: &Value) -> Option<Shape> {
     const PATH: &str = "object";
     let Value::Object(map) = v else {
-        return walk.fail(
-            PATH,
-            InputErrorKind::WrongType {
-                expected: "an object with a shape",
-                found: json_type(v),
-            },
-        );
+        return walk.wrong_type(v, PATH, "an object with a shape");
     };
     let kind = match map.get("shape") {
         None => return walk.fail("object.shape", InputErrorKind::Missing),
@@ -415,13 +401,7 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
     let name = match map.get("name") {
         None => Some(None),
         Some(Value::String(s)) => Some(Some(s.clone())),
-        Some(v) => walk.fail(
-            "name",
-            InputErrorKind::WrongType {
-                expected: "a string",
-                found: json_type(v),
-            },
-        ),
+        Some(v) => walk.wrong_type(v, "name", "a string"),
     };
     let contacts = match map.get("contacts") {
         None => walk.fail("contacts", InputErrorKind::Missing),
@@ -436,13 +416,7 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
                 .collect();
             read.into_iter().collect::<Option<Vec<_>>>()
         }
-        Some(v) => walk.fail(
-            "contacts",
-            InputErrorKind::WrongType {
-                expected: "an array of contacts",
-                found: json_type(v),
-            },
-        ),
+        Some(v) => walk.wrong_type(v, "contacts", "an array of contacts"),
     };
     let grasp = contacts.and_then(|cs| walk.take("", Grasp::new(cs)));
     let external = match map.get("external_wrench") {

@@ -6,7 +6,7 @@ use std::fmt;
 
 use serde::Serialize;
 
-use super::{FORMAT_VERSION, Problem};
+use super::types::{FORMAT_VERSION, Problem};
 use crate::allocate::{Allocation, AnalyticComparison, Status, compare_with_analytic};
 use crate::closed_form::AnalyticError;
 use crate::contact::ContactModel;

@@ -15,7 +15,6 @@ use crate::allocate::general::wrench_space::contact_cone;
 use crate::allocate::program::{Cone, Point, Program};
 use crate::allocate::settings::Objective;
 use crate::allocate::solution::{SolverTrouble, Status};
-use crate::math::Real;
 use crate::scaled::Local;
 
 /// The contact-force program of one problem.
@@ -94,14 +93,7 @@ impl ContactSpace {
         ctx.contacts
             .iter()
             .enumerate()
-            .map(|(i, sc)| {
-                let x = point.locals(&self.program, i);
-                let mut v = Local::zeros();
-                for r in 0..sc.kind.vars() {
-                    v[sc.kind.local_index(r)] = x.get(r).copied().unwrap_or(Real::NAN);
-                }
-                v
-            })
+            .map(|(i, sc)| sc.kind.expand(point.locals(&self.program, i)))
             .collect()
     }
 

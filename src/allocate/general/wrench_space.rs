@@ -107,14 +107,7 @@ impl WrenchSpace {
         ctx.contacts
             .iter()
             .enumerate()
-            .map(|(i, sc)| {
-                let z = point.duals(&self.program, i);
-                let mut v = Local::zeros();
-                for r in 0..sc.kind.vars() {
-                    v[sc.kind.local_index(r)] = z.get(r).copied().unwrap_or(Real::NAN);
-                }
-                v
-            })
+            .map(|(i, sc)| sc.kind.expand(point.duals(&self.program, i)))
             .collect()
     }
 

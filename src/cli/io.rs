@@ -1,0 +1,131 @@
+//! What every command shares: exit codes, errors, reading a problem,
+//! writing to stdout without panicking on a closed pipe.
+
+use std::fmt;
+use std::io::{self, Write};
+
+use screwgrasp::problem::{FileError, Problem};
+
+/// How the tool ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// Ran to a conclusion (optimal or infeasible): 0.
+    Done,
+    /// Solver failure: 1.
+    SolverFailure,
+    /// Invalid input in a command that reports per item (validate, batch): 2.
+    InvalidInput,
+}
+
+impl From<Exit> for std::process::ExitCode {
+    fn from(e: Exit) -> std::process::ExitCode {
+        std::process::ExitCode::from(match e {
+            Exit::Done => 0,
+            Exit::SolverFailure => 1,
+            Exit::InvalidInput => 2,
+        })
+    }
+}
+
+impl Exit {
+    /// The worse of two outcomes (invalid input, then solver failure).
+    pub fn worst(self, other: Exit) -> Exit {
+        use Exit::*;
+        match (self, other) {
+            (InvalidInput, _) | (_, InvalidInput) => InvalidInput,
+            (SolverFailure, _) | (_, SolverFailure) => SolverFailure,
+            _ => Done,
+        }
+    }
+}
+
+/// Why a command stopped.
+#[derive(Debug)]
+pub enum Failure {
+    /// Invalid input or usage (exit 2): the message names the file and field.
+    Input(String),
+    /// Something failed that is not the input's fault (exit 1).
+    Internal(String),
+    /// stdout was closed by the reader: stop quietly (exit 0).
+    BrokenPipe,
+}
+
+impl Failure {
+    /// The process exit code.
+    pub fn exit_code(&self) -> Exit {
+        match self {
+            Failure::Input(_) => Exit::InvalidInput,
+            Failure::Internal(_) => Exit::SolverFailure,
+            Failure::BrokenPipe => Exit::Done,
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::Input(m) | Failure::Internal(m) => f.write_str(m),
+            Failure::BrokenPipe => f.write_str("broken pipe"),
+        }
+    }
+}
+
+impl From<FileError> for Failure {
+    /// The file's first error (a command that reports every error, such
+    /// as `validate`, reads [`FileError::lines`] itself).
+    fn from(e: FileError) -> Failure {
+        Failure::Input(e.to_string())
+    }
+}
+
+impl From<io::Error> for Failure {
+    fn from(e: io::Error) -> Failure {
+        if e.kind() == io::ErrorKind::BrokenPipe {
+            Failure::BrokenPipe
+        } else {
+            Failure::Internal(format!("writing output: {e}"))
+        }
+    }
+}
+
+/// Standard output, buffered; write errors become [`Failure`]s.
+pub struct Out {
+    inner: io::BufWriter<io::StdoutLock<'static>>,
+}
+
+impl Out {
+    pub fn new() -> Out {
+        Out {
+            inner: io::BufWriter::new(io::stdout().lock()),
+        }
+    }
+
+    /// Writes one line.
+    pub fn line(&mut self, s: impl fmt::Display) -> Result<(), Failure> {
+        writeln!(self.inner, "{s}")?;
+        Ok(())
+    }
+
+    /// Writes a value as pretty JSON.
+    pub fn json(&mut self, v: &impl serde::Serialize) -> Result<(), Failure> {
+        serde_json::to_writer_pretty(&mut self.inner, v)
+            .map_err(|e| Failure::Internal(format!("writing JSON: {e}")))?;
+        writeln!(self.inner)?;
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> Result<(), Failure> {
+        self.inner.flush()?;
+        Ok(())
+    }
+}
+
+/// Reads a problem file, the error naming file and field.
+pub fn read_problem(file: &std::path::Path) -> Result<Problem, Failure> {
+    Ok(Problem::from_file(file)?)
+}
+
+/// A path argument as shown in messages.
+pub fn shown(p: &std::path::Path) -> String {
+    p.display().to_string()
+}
