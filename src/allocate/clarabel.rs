@@ -126,67 +126,61 @@ impl Sparse {
             cones.push(SupportedConeT::NonnegativeConeT(next - nonneg_start));
         }
 
-        // A, column by column: (row, value) pairs, sorted by row.
-        let mut columns: Vec<Vec<(usize, Real)>> = vec![Vec::new(); n];
+        // A, counted then filled: entries in three passes (equality rows,
+        // second-order-cone rows, nonnegative rows), each in block order, so
+        // that every column's rows come out increasing.
+        let mut colptr = vec![0usize; n + 1];
+        for class in [Rows::Equalities, Rows::Soc, Rows::Nonneg] {
+            entries(program, &row_of, class, &mut |c, _, _| colptr[c + 1] += 1);
+        }
+        for c in 0..n {
+            colptr[c + 1] += colptr[c];
+        }
+        let nnz = colptr[n];
+        let (mut rowval, mut nzval) = (vec![0; nnz], vec![0.0; nnz]);
+        let mut fill = colptr.clone();
+        for class in [Rows::Equalities, Rows::Soc, Rows::Nonneg] {
+            entries(program, &row_of, class, &mut |c, r, v| {
+                rowval[fill[c]] = r;
+                nzval[fill[c]] = v;
+                fill[c] += 1;
+            });
+        }
+        let a = CscMatrix::new(m, n, colptr, rowval, nzval);
         let mut b = vec![0.0; m];
         b[..m_eq].copy_from_slice(&program.e_rhs);
-        for eq in 0..m_eq {
-            for (j, column) in columns.iter_mut().enumerate().take(g) {
-                let i = eq * g + j;
-                if program.e_global.set[i] {
-                    column.push((eq, program.e_global.values[i]));
-                }
-            }
+        for (r, v) in program.b.iter().enumerate() {
+            b[row_of[m_eq + r]] = *v;
         }
-        for blk in &program.blocks {
-            for r in 0..blk.rows {
-                let row = row_of[m_eq + blk.row + r];
-                b[row] = program.b[blk.row + r];
-                for (j, column) in columns.iter_mut().enumerate().take(g) {
-                    let i = (blk.row + r) * g + j;
-                    if program.a_global.set[i] {
-                        column.push((row, program.a_global.values[i]));
-                    }
-                }
-                for l in 0..blk.locals {
-                    let i = blk.a_local + r * blk.locals + l;
-                    if program.a_local.set[i] {
-                        columns[g + blk.x + l].push((row, program.a_local.values[i]));
-                    }
-                }
-            }
-            for eq in 0..m_eq {
-                for l in 0..blk.locals {
-                    let i = blk.x * m_eq + eq * blk.locals + l;
-                    if program.e_local.set[i] {
-                        columns[g + blk.x + l].push((eq, program.e_local.values[i]));
-                    }
-                }
-            }
-        }
-        let a = csc(m, columns);
 
-        // P, upper triangle: the global block, then each block's own.
-        let mut p_cols: Vec<Vec<(usize, Real)>> = vec![Vec::new(); n];
-        for (c, column) in p_cols.iter_mut().enumerate().take(g) {
+        // P, upper triangle, column by column: the global block, then each
+        // block's own.
+        let (mut colptr, mut rowval, mut nzval) =
+            (Vec::with_capacity(n + 1), Vec::new(), Vec::new());
+        for c in 0..g {
+            colptr.push(rowval.len());
             for r in 0..=c {
                 let i = r * g + c;
                 if program.p_global.set[i] {
-                    column.push((r, program.p_global.values[i]));
+                    rowval.push(r);
+                    nzval.push(program.p_global.values[i]);
                 }
             }
         }
         for blk in &program.blocks {
             for c in 0..blk.locals {
+                colptr.push(rowval.len());
                 for r in 0..=c {
                     let i = blk.p_local + r * blk.locals + c;
                     if program.p_local.set[i] {
-                        p_cols[g + blk.x + c].push((g + blk.x + r, program.p_local.values[i]));
+                        rowval.push(g + blk.x + r);
+                        nzval.push(program.p_local.values[i]);
                     }
                 }
             }
         }
-        let p = csc(n, p_cols);
+        colptr.push(rowval.len());
+        let p = CscMatrix::new(n, n, colptr, rowval, nzval);
         let mut q = program.q_global.clone();
         q.extend_from_slice(&program.q_local);
         Sparse {
@@ -215,24 +209,69 @@ impl Sparse {
     }
 }
 
-/// A CSC matrix with `rows` rows from its columns' `(row, value)` entries
-/// (each column's rows increasing).
-fn csc(rows: usize, mut columns: Vec<Vec<(usize, Real)>>) -> CscMatrix<Real> {
-    let mut colptr = Vec::with_capacity(columns.len() + 1);
-    let nnz = columns.iter().map(Vec::len).sum();
-    let mut rowval = Vec::with_capacity(nnz);
-    let mut nzval = Vec::with_capacity(nnz);
-    let n = columns.len();
-    for col in &mut columns {
-        col.sort_by_key(|e| e.0);
-        colptr.push(rowval.len());
-        for &(r, v) in col.iter() {
-            rowval.push(r);
-            nzval.push(v);
+/// Which rows [`entries`] visits.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Rows {
+    Equalities,
+    Soc,
+    Nonneg,
+}
+
+/// Calls `f(column, row, value)` for every structural entry of `A` in rows
+/// of `class` (rows numbered as clarabel's, through `row_of`), in block
+/// order and, within a column, in increasing row.
+fn entries(
+    program: &Program,
+    row_of: &[usize],
+    class: Rows,
+    f: &mut impl FnMut(usize, usize, Real),
+) {
+    let (g, m_eq) = (program.globals, program.equalities);
+    if class == Rows::Equalities {
+        for eq in 0..m_eq {
+            for j in 0..g {
+                let i = eq * g + j;
+                if program.e_global.set[i] {
+                    f(j, eq, program.e_global.values[i]);
+                }
+            }
+        }
+        for blk in &program.blocks {
+            for l in 0..blk.locals {
+                for eq in 0..m_eq {
+                    let i = blk.x * m_eq + eq * blk.locals + l;
+                    if program.e_local.set[i] {
+                        f(g + blk.x + l, eq, program.e_local.values[i]);
+                    }
+                }
+            }
+        }
+        return;
+    }
+    for (k, blk) in program.blocks.iter().enumerate() {
+        let mut r0 = 0;
+        for cone in program.cones_of(k) {
+            let d = cone.dim();
+            if matches!(cone, Cone::Soc(_)) == (class == Rows::Soc) {
+                for r in r0..r0 + d {
+                    let row = row_of[m_eq + blk.row + r];
+                    for j in 0..g {
+                        let i = (blk.row + r) * g + j;
+                        if program.a_global.set[i] {
+                            f(j, row, program.a_global.values[i]);
+                        }
+                    }
+                    for l in 0..blk.locals {
+                        let i = blk.a_local + r * blk.locals + l;
+                        if program.a_local.set[i] {
+                            f(g + blk.x + l, row, program.a_local.values[i]);
+                        }
+                    }
+                }
+            }
+            r0 += d;
         }
     }
-    colptr.push(rowval.len());
-    CscMatrix::new(rows, n, colptr, rowval, nzval)
 }
 
 /// What clarabel said, in program order, before any check of ours.
@@ -360,11 +399,15 @@ impl Solver {
     /// built with (clarabel's data updates); false otherwise.
     pub(crate) fn update(&mut self, program: &Program) -> bool {
         let fresh = Sparse::of(program);
+        // Only what changed is handed over: a new load changes b or q, and
+        // an update of A or P costs clarabel a new numeric factorisation.
         let ok = self.same_pattern(&fresh)
-            && self.inner.update_A(&fresh.a.nzval).is_ok()
-            && self.inner.update_P(&fresh.p.nzval).is_ok()
-            && self.inner.update_q(&fresh.q).is_ok()
-            && self.inner.update_b(&fresh.b).is_ok();
+            && (fresh.a.nzval == self.sparse.a.nzval
+                || self.inner.update_A(&fresh.a.nzval).is_ok())
+            && (fresh.p.nzval == self.sparse.p.nzval
+                || self.inner.update_P(&fresh.p.nzval).is_ok())
+            && (fresh.q == self.sparse.q || self.inner.update_q(&fresh.q).is_ok())
+            && (fresh.b == self.sparse.b || self.inner.update_b(&fresh.b).is_ok());
         if ok {
             self.sparse = fresh;
         }

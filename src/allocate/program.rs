@@ -154,6 +154,27 @@ impl Program {
         }
     }
 
+    /// Reserves room for `blocks` more blocks of about `rows` rows and
+    /// `locals` locals each (a capacity hint: programs are built every
+    /// cycle of a control loop).
+    pub(crate) fn reserve(&mut self, blocks: usize, rows: usize, locals: usize) {
+        let g = self.globals;
+        let e = self.equalities;
+        self.blocks.reserve(blocks);
+        self.cones.reserve(2 * blocks);
+        for (entries, n) in [
+            (&mut self.a_global, blocks * rows * g),
+            (&mut self.a_local, blocks * rows * locals),
+            (&mut self.p_local, blocks * locals * locals),
+            (&mut self.e_local, blocks * locals * e),
+        ] {
+            entries.values.reserve(n);
+            entries.set.reserve(n);
+        }
+        self.b.reserve(blocks * rows);
+        self.q_local.reserve(blocks * locals);
+    }
+
     /// Appends a block with `locals` local variables and rows covered by
     /// `cones` in order; its coefficients start at zero (and unset).
     pub(crate) fn push_block(&mut self, locals: usize, cones: &[Cone]) -> BlockMut<'_> {

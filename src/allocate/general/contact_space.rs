@@ -28,6 +28,7 @@ impl ContactSpace {
         let objective = ctx.task.objective;
         let minmax = objective == Objective::MinMaxNormal;
         let mut p = Program::new(usize::from(minmax), 6);
+        p.reserve(ctx.contacts.len(), 6, 4);
         let w = ctx.wrench();
         for k in 0..6 {
             p.e_rhs[k] = -w[k];

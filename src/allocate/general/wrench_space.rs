@@ -54,6 +54,7 @@ impl WrenchSpace {
         let minmax = ctx.task.objective == Objective::MinMaxNormal;
         let c = if minmax { 0.0 } else { 1.0 };
         let mut p = Program::new(6, usize::from(minmax));
+        p.reserve(ctx.contacts.len(), 6, 2);
         let w = ctx.wrench();
         for j in 0..6 {
             p.q_global[j] = -w[j];

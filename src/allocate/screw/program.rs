@@ -34,6 +34,7 @@ impl ScrewForm {
         let z_col = minmax.then_some(nv);
         let t0 = layout.load_term(&ctx.scaling, ctx.external);
         let mut p = Program::new(nv + usize::from(minmax), 0);
+        p.reserve(3, 6, 0);
         for (i, sc) in ctx.contacts.iter().enumerate() {
             let extra =
                 usize::from(sc.lo > 0.0) + usize::from(sc.hi.is_some()) + usize::from(minmax);
