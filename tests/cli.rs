@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use assert_cmd::cargo::CommandCargoExt;
-use common::golden::{compare_json, compare_text, line_matches, mask_json};
+use common::golden::{compare_json, compare_text, line_matches, mask, mask_json};
 use screwgrasp::{Problem, Twist, Vector3};
 
 fn bin() -> Command {
@@ -36,33 +36,6 @@ fn run(args: &[&str]) -> Run {
         stdout: String::from_utf8(out.stdout).unwrap(),
         stderr: String::from_utf8(out.stderr).unwrap(),
     }
-}
-
-/// Replaces what is not judged as a value with `[..]`: timings, iteration
-/// counts and rounding-level residuals (the footer line), and the escape
-/// twist (not unique: checked as a certificate where it is printed).
-fn mask(s: &str) -> String {
-    s.lines()
-        .map(|l| {
-            if l.contains("solve time ") {
-                let residual = if l.contains("residual") {
-                    "residual [..]   "
-                } else {
-                    ""
-                };
-                format!("  {residual}iterations [..]   solve time [..]")
-            } else if let Some(rest) = l.strip_prefix("    angular velocity") {
-                let _ = rest;
-                "    angular velocity    [..] rad/s".to_string()
-            } else if l.starts_with("    velocity at origin") {
-                "    velocity at origin  [..] m/s".to_string()
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-        + "\n"
 }
 
 fn golden_path(name: &str) -> PathBuf {

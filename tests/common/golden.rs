@@ -268,3 +268,39 @@ pub fn mask_json(v: &mut Value, paths: &[&str]) {
         }
     }
 }
+
+/// Replaces what a command prints that is not judged as a value with
+/// `[..]`: timings, iteration counts and rounding-level residuals (the
+/// footer of `solve`), the escape twist (not unique: checked as a
+/// certificate where it is printed), and the timings of `batch` and
+/// `bench`.
+pub fn mask(s: &str) -> String {
+    let mut out: Vec<String> = Vec::new();
+    for l in s.lines() {
+        let masked = if l.contains("solve time ") {
+            let residual = if l.contains("residual") {
+                "residual [..]   "
+            } else {
+                ""
+            };
+            format!("  {residual}iterations [..]   solve time [..]")
+        } else if l.starts_with("    angular velocity") {
+            "    angular velocity    [..] rad/s".to_string()
+        } else if l.starts_with("    velocity at origin") {
+            "    velocity at origin  [..] m/s".to_string()
+        } else if let Some(rest) = l.strip_prefix("screwgrasp batch: ") {
+            // "N problems in T s (R/s, J threads): counts"
+            let (count, tail) = rest.split_once(" in ").unwrap_or((rest, ""));
+            let counts = tail.split_once("): ").map_or("", |x| x.1);
+            format!("screwgrasp batch: {count} in [..]: {counts}")
+        } else if l.starts_with("{\"file\"") && l.contains("\"median_s\"") {
+            let mut v: Value = serde_json::from_str(l).unwrap_or(Value::Null);
+            mask_json(&mut v, &["median_s", "min_s", "iterations"]);
+            v.to_string()
+        } else {
+            l.to_string()
+        };
+        out.push(masked);
+    }
+    out.join("\n") + "\n"
+}
