@@ -1,19 +1,28 @@
-//! The allocator's speed, each path beside the plain-clarabel baseline
-//! (the full formulation with clarabel's default settings, verbose off;
-//! see `screwgrasp::allocate::bench_support::solve_baseline`), all in one run.
+//! The allocator's speed, each path and engine beside the plain-clarabel
+//! baseline (the full formulation with clarabel's default settings,
+//! verbose off; see `screwgrasp::allocate::bench_support::solve_baseline`),
+//! all in one run.
 //!
-//! - `scaling/{general,baseline}/N`: N = 3 … 64 point contacts.
-//! - `three_contact/{screw,general,baseline}`.
+//! - `scaling/{general,clarabel,baseline}/N`: N = 3 … 64 point contacts,
+//!   the general path with the structured method (`auto`) and with
+//!   clarabel alone (`--engine clarabel`).
+//! - `three_contact/{screw,screw_clarabel,general,baseline}`.
 //! - `reusable/{reusable,fresh,baseline}/N`: a control loop whose external
 //!   wrench changes every cycle.
+//! - `infeasible/{auto,clarabel,baseline}/N`: grasps that cannot hold
+//!   their load, N = 3 and 8, each answered with a verified certificate.
+//! - `large/N` and `large_clarabel/N`: 125 to 1000 mixed contacts.
 //!
-//! Each benchmark cycles through 16 seeded feasible grasps (point contacts
-//! on a 5 cm sphere, μ in [0.4, 0.8], a 10 N load with a small torque).
-//! `python3 benches/medians.py` prints the medians and ratios afterwards.
+//! Each benchmark but the last two cycles through 16 seeded grasps (point
+//! contacts on a 5 cm sphere, μ in [0.4, 0.8] (0.05 to 0.3 for the
+//! infeasible ones), a 10 N load with a small torque). `python3
+//! benches/medians.py` prints the medians and ratios afterwards.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use screwgrasp::allocate::bench_support::solve_baseline;
-use screwgrasp::allocate::{PathChoice, ReusableAllocator, Settings, Task, allocate};
+use screwgrasp::allocate::{
+    EngineChoice, PathChoice, ReusableAllocator, Settings, Status, Task, allocate,
+};
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
 use screwgrasp::{Grasp, Vector3, Wrench};
 use std::hint::black_box;
@@ -21,11 +30,22 @@ use std::time::Duration;
 
 /// 16 feasible problems with `n` point contacts (both paths optimal).
 fn problems(n: usize) -> Vec<(Grasp, Wrench)> {
+    seeded(n, (0.4, 0.8), |a| a.is_optimal(), n == 3)
+}
+
+/// 16 problems with `n` point contacts of `friction` whose allocation on
+/// the general path (and on the screw path, with `screw`) satisfies `keep`.
+fn seeded(
+    n: usize,
+    friction: (f64, f64),
+    keep: impl Fn(&screwgrasp::allocate::Allocation) -> bool,
+    screw: bool,
+) -> Vec<(Grasp, Wrench)> {
     let spec = RandomSpec {
         contacts: n,
         shape: ShapeKind::Sphere,
         models: ModelMix::Point,
-        friction: (0.4, 0.8),
+        friction,
         ..RandomSpec::default()
     };
     let mut out = Vec::new();
@@ -35,14 +55,45 @@ fn problems(n: usize) -> Vec<(Grasp, Wrench)> {
         let p = random_problem(&spec, seed).unwrap();
         let ok = |path| {
             let s = Settings::default().with_path(path);
-            allocate(&p.grasp, &p.external, &Task::default(), &s).is_ok_and(|a| a.is_optimal())
+            allocate(&p.grasp, &p.external, &Task::default(), &s).is_ok_and(|a| keep(&a))
         };
-        let screw_ok = n != 3 || ok(PathChoice::Screw);
-        if ok(PathChoice::General) && screw_ok {
+        if ok(PathChoice::General) && (!screw || ok(PathChoice::Screw)) {
             out.push((p.grasp, p.external));
         }
     }
     out
+}
+
+/// Times `allocate` over `ps` in turn.
+fn bench_allocate(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    ps: &[(Grasp, Wrench)],
+    settings: Settings,
+) {
+    let task = Task::default();
+    let mut i = 0;
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            i = (i + 1) % ps.len();
+            black_box(allocate(&ps[i].0, &ps[i].1, &task, &settings))
+        })
+    });
+}
+
+/// Times the baseline over `ps` in turn.
+fn bench_baseline(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    ps: &[(Grasp, Wrench)],
+) {
+    let mut i = 0;
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            i = (i + 1) % ps.len();
+            black_box(solve_baseline(&ps[i].0, &ps[i].1))
+        })
+    });
 }
 
 fn configure(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
@@ -57,20 +108,15 @@ fn scaling(c: &mut Criterion) {
     for n in [3usize, 4, 8, 16, 32, 64] {
         let ps = problems(n);
         let general = Settings::default().with_path(PathChoice::General);
-        let task = Task::default();
-        let mut i = 0;
-        g.bench_with_input(BenchmarkId::new("scaling/general", n), &ps, |b, ps| {
-            b.iter(|| {
-                i = (i + 1) % ps.len();
-                black_box(allocate(&ps[i].0, &ps[i].1, &task, &general))
-            })
-        });
-        g.bench_with_input(BenchmarkId::new("scaling/baseline", n), &ps, |b, ps| {
-            b.iter(|| {
-                i = (i + 1) % ps.len();
-                black_box(solve_baseline(&ps[i].0, &ps[i].1))
-            })
-        });
+        bench_allocate(&mut g, BenchmarkId::new("scaling/general", n), &ps, general);
+        let clarabel = general.with_engine(EngineChoice::Clarabel);
+        bench_allocate(
+            &mut g,
+            BenchmarkId::new("scaling/clarabel", n),
+            &ps,
+            clarabel,
+        );
+        bench_baseline(&mut g, BenchmarkId::new("scaling/baseline", n), &ps);
     }
     g.finish();
 }
@@ -78,25 +124,47 @@ fn scaling(c: &mut Criterion) {
 fn three_contact(c: &mut Criterion) {
     let mut g = configure(c);
     let ps = problems(3);
-    let mut i = 0;
-    for (name, path) in [
-        ("screw", PathChoice::Screw),
-        ("general", PathChoice::General),
+    let screw = Settings::default().with_path(PathChoice::Screw);
+    for (name, settings) in [
+        ("screw", screw),
+        ("screw_clarabel", screw.with_engine(EngineChoice::Clarabel)),
+        (
+            "general",
+            Settings::default().with_path(PathChoice::General),
+        ),
     ] {
-        let s = Settings::default().with_path(path);
-        g.bench_function(format!("three_contact/{name}"), |b| {
-            b.iter(|| {
-                i = (i + 1) % ps.len();
-                black_box(allocate(&ps[i].0, &ps[i].1, &Task::default(), &s))
-            })
-        });
+        bench_allocate(
+            &mut g,
+            BenchmarkId::new("three_contact", name),
+            &ps,
+            settings,
+        );
     }
-    g.bench_function("three_contact/baseline", |b| {
-        b.iter(|| {
-            i = (i + 1) % ps.len();
-            black_box(solve_baseline(&ps[i].0, &ps[i].1))
-        })
-    });
+    bench_baseline(&mut g, BenchmarkId::new("three_contact", "baseline"), &ps);
+    g.finish();
+}
+
+/// Grasps that cannot hold their load: the answer is a verified escape
+/// twist, from the structured method's diverging iterates (`auto`) or
+/// from clarabel's certificate (`clarabel`, as before the method had
+/// them).
+fn infeasible(c: &mut Criterion) {
+    let mut g = configure(c);
+    for n in [3usize, 8] {
+        let is_infeasible =
+            |a: &screwgrasp::allocate::Allocation| matches!(a.status, Status::Infeasible(_));
+        let ps = seeded(n, (0.05, 0.3), is_infeasible, false);
+        let auto = Settings::default();
+        bench_allocate(&mut g, BenchmarkId::new("infeasible/auto", n), &ps, auto);
+        let clarabel = auto.with_engine(EngineChoice::Clarabel);
+        bench_allocate(
+            &mut g,
+            BenchmarkId::new("infeasible/clarabel", n),
+            &ps,
+            clarabel,
+        );
+        bench_baseline(&mut g, BenchmarkId::new("infeasible/baseline", n), &ps);
+    }
     g.finish();
 }
 
@@ -167,9 +235,13 @@ fn large(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("large", n), |b| {
             b.iter(|| black_box(allocate(&p.grasp, &p.external, &t, &s)))
         });
+        let clarabel = s.with_engine(EngineChoice::Clarabel);
+        g.bench_function(BenchmarkId::new("large_clarabel", n), |b| {
+            b.iter(|| black_box(allocate(&p.grasp, &p.external, &t, &clarabel)))
+        });
     }
     g.finish();
 }
 
-criterion_group!(benches, scaling, three_contact, reusable, large);
+criterion_group!(benches, scaling, three_contact, reusable, infeasible, large);
 criterion_main!(benches);

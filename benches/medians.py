@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Print the medians of the last `cargo bench` run (criterion's estimates)
-and the ratios the issues set targets for, as a Markdown table."""
-import json, pathlib, sys
+and the ratios the issues set targets for, as Markdown tables.
+
+Every ratio divides two medians of the same run."""
+import json, math, pathlib, sys
 
 root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
 med = {}
@@ -9,8 +11,10 @@ for est in root.glob("**/new/estimates.json"):
     bench = est.parent.parent.relative_to(root).as_posix()
     med[bench] = json.loads(est.read_text())["median"]["point_estimate"] / 1e3  # µs
 
+
 def row(name):
-    return med.get(name)
+    return med.get("allocator/" + name)
+
 
 print("| benchmark | median (µs) |")
 print("|---|---|")
@@ -18,18 +22,36 @@ for k in sorted(med):
     print(f"| {k} | {med[k]:.3f} |")
 
 print()
-print("| comparison | ratio |")
-print("|---|---|")
+print("| comparison | ratio | target |")
+print("|---|---|---|")
+
+
+def ratio(label, a, b, target=""):
+    if a and b:
+        print(f"| {label} | {a / b:.3f} | {target} |")
+
+
+ratio("screw (structured) / baseline, N = 3", row("three_contact/screw"), row("three_contact/baseline"), "≤ 0.15")
+ratio("screw (clarabel) / baseline, N = 3", row("three_contact/screw_clarabel"), row("three_contact/baseline"))
+ratio("screw / general, N = 3", row("three_contact/screw"), row("three_contact/general"))
 for n in [3, 4, 8, 16, 32, 64]:
-    g, b = row(f"allocator/scaling_general/{n}"), row(f"allocator/scaling_baseline/{n}")
-    if g and b:
-        print(f"| general / baseline, N = {n} | {g / b:.2f} |")
-s, g, b = row("allocator/three_contact_screw"), row("allocator/three_contact_general"), row("allocator/three_contact_baseline")
-if s and b:
-    print(f"| screw / baseline, N = 3 | {s / b:.2f} |")
-if s and g:
-    print(f"| screw / general, N = 3 | {s / g:.2f} |")
+    target = "≤ 0.2" if n >= 4 else ""
+    ratio(f"general (structured) / baseline, N = {n}", row(f"scaling_general/{n}"), row(f"scaling_baseline/{n}"), target)
+    ratio(f"general (clarabel) / baseline, N = {n}", row(f"scaling_clarabel/{n}"), row(f"scaling_baseline/{n}"))
 for n in [3, 8, 32]:
-    r, f = row(f"allocator/reusable_reusable/{n}"), row(f"allocator/reusable_fresh/{n}")
-    if r and f:
-        print(f"| reusable / fresh, N = {n} | {r / f:.2f} |")
+    target = "≤ 0.1" if n == 8 else ""
+    ratio(f"reusable / baseline, N = {n}", row(f"reusable_reusable/{n}"), row(f"reusable_baseline/{n}"), target)
+    ratio(f"reusable / fresh, N = {n}", row(f"reusable_reusable/{n}"), row(f"reusable_fresh/{n}"))
+for n in [3, 8]:
+    ratio(f"infeasible: auto / clarabel engine, N = {n}", row(f"infeasible_auto/{n}"), row(f"infeasible_clarabel/{n}"), "≤ 0.5")
+    ratio(f"infeasible: auto / baseline, N = {n}", row(f"infeasible_auto/{n}"), row(f"infeasible_baseline/{n}"))
+for n in [125, 250, 500, 1000]:
+    ratio(f"large: structured / clarabel engine, N = {n}", row(f"large/{n}"), row(f"large_clarabel/{n}"))
+
+# The log-log slope of the large grasps' times (least squares).
+pts = [(math.log(n), math.log(row(f"large/{n}"))) for n in [125, 250, 500, 1000] if row(f"large/{n}")]
+if len(pts) >= 2:
+    mx = sum(x for x, _ in pts) / len(pts)
+    my = sum(y for _, y in pts) / len(pts)
+    slope = sum((x - mx) * (y - my) for x, y in pts) / sum((x - mx) ** 2 for x, _ in pts)
+    print(f"| large: log-log slope, N = 125 … 1000 | {slope:.3f} | ≤ 1.05 |")

@@ -277,10 +277,11 @@ pub fn check_magnitude(field: &str, x: Real) -> Result<(), InputError> {
 
 /// [`check_magnitude`] for each component of a 3-vector (`field[i]` named).
 pub fn check_magnitude3(field: &str, v: &crate::math::Vector3) -> Result<(), InputError> {
-    for (i, c) in v.iter().enumerate() {
-        check_magnitude(&format!("{field}[{i}]"), *c)?;
+    match v.iter().position(|c| !crate::math::in_range(*c)) {
+        // The field's name is formatted only for the error.
+        Some(i) => check_magnitude(&format!("{field}[{i}]"), v[i]),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Checks a coefficient or bound: `≥ 0` and [`check_magnitude`].

@@ -116,3 +116,8 @@ pub use scaled::{GraspMatrix, grasp_matrix};
 pub use screw::{Axis, Screw};
 pub use shape::{LineHit, Shape};
 pub use spatial::{Twist, Wrench};
+
+/// The README's library example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

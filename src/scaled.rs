@@ -297,6 +297,34 @@ impl ScaledContact {
     }
 }
 
+impl ScaledContact {
+    /// The scaled local variables of an SI force: the inverse of
+    /// [`ScaledContact::to_si`] (a tangential or torsion part the contact
+    /// cannot carry is dropped).
+    pub fn from_si(
+        &self,
+        normal: Real,
+        tangential: &Vector3,
+        torsion: Real,
+        scaling: &Scaling,
+    ) -> Local {
+        let f = scaling.force;
+        let a = |e: &Vector3| {
+            if self.mu > 0.0 {
+                e.dot(tangential) / (self.mu * f)
+            } else {
+                0.0
+            }
+        };
+        let b = if self.g > 0.0 {
+            torsion / (self.g * scaling.length * f)
+        } else {
+            0.0
+        };
+        Local::new(normal / f, a(&self.e1), a(&self.e2), b)
+    }
+}
+
 /// The grasp matrix of a grasp, normalised, with its singular values.
 #[derive(Clone, Debug)]
 pub struct GraspMatrix {

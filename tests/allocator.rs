@@ -62,9 +62,9 @@ fn random_grasps_pass_the_independent_check() {
 fn three_contact_paths_agree() {
     let mut compared = 0;
     let mut worst: Real = 0.0;
-    // Optimal screw-path answers, and how many of them the dense method
-    // found alone (one attempt), without clarabel.
-    let (mut optimal, mut dense_alone) = (0, 0);
+    // Optimal screw-path answers, and how many of them the structured
+    // method found alone (one attempt), without clarabel.
+    let (mut optimal, mut alone) = (0, 0);
     let mut seed = 10_000;
     while compared < 1500 {
         seed += 1;
@@ -122,7 +122,7 @@ fn three_contact_paths_agree() {
             );
             assert_verified(&p.grasp, &p.external, &task, &screw, TOL, "screw path");
             optimal += 1;
-            dense_alone += usize::from(
+            alone += usize::from(
                 screw.solver.attempts == 1 && screw.solver.engine == Engine::Structured,
             );
         } else {
@@ -131,10 +131,10 @@ fn three_contact_paths_agree() {
         compared += 1;
     }
     println!("worst relative objective difference: {worst:e}");
-    println!("dense method alone: {dense_alone} of {optimal} optimal");
+    println!("structured method alone: {alone} of {optimal} optimal");
     assert!(
-        dense_alone * 100 >= optimal * 95,
-        "the dense method solved only {dense_alone} of {optimal}"
+        alone * 100 >= optimal * 99,
+        "the structured method solved only {alone} of {optimal}"
     );
 }
 

@@ -82,8 +82,8 @@ fn scratch() -> (tempfile::TempDir, PathBuf) {
 
 #[test]
 fn every_command_example_of_the_readme_prints_what_it_shows() {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
-        .unwrap();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
     let blocks = examples(&readme);
     let count: usize = blocks.iter().map(Vec::len).sum();
     assert!(count >= 8, "only {count} examples found");
@@ -118,8 +118,8 @@ fn every_command_example_of_the_readme_prints_what_it_shows() {
 
 #[test]
 fn the_readme_shows_the_two_commands_and_the_build_time() {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
-        .unwrap();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
     let first_block: Vec<&str> = readme
         .split("```sh")
         .nth(1)
@@ -135,7 +135,8 @@ fn the_readme_shows_the_two_commands_and_the_build_time() {
             "cargo test --release"
         ]
     );
-    let ci = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci/run")).unwrap();
+    let ci =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci/run")).unwrap();
     assert!(
         ci.lines().any(|l| l.trim() == "cargo test --release"),
         ".ci/run runs the README's test command"

@@ -87,15 +87,15 @@ pub fn solve_baseline(grasp: &Grasp, external: &Wrench) -> BaselineSolve {
     }
 }
 
-/// The dense interior-point method's tolerances and iteration limit:
-/// `(feasibility, relative gap, iterations)`, for reports.
-pub fn dense_tolerances() -> (Real, Real, u32) {
-    use super::screw::dense_ipm::{FEAS_TOL, GAP_TOL, MAX_ITER};
+/// The structured interior-point method's tolerances and iteration
+/// limit: `(feasibility, relative gap, iterations)`, for reports.
+pub fn structured_tolerances() -> (Real, Real, u32) {
+    use super::structured::method::{FEAS_TOL, GAP_TOL, MAX_ITER};
     (FEAS_TOL, GAP_TOL, MAX_ITER)
 }
 
 /// The settings of each formulation's first clarabel attempt, named, for
-/// reports (on the screw path clarabel runs after the dense method).
+/// reports (clarabel runs after the structured method, or alone).
 pub fn first_attempt_settings(max_iter: u32) -> Vec<(&'static str, DefaultSettings<Real>)> {
     vec![
         (
@@ -107,11 +107,11 @@ pub fn first_attempt_settings(max_iter: u32) -> Vec<(&'static str, DefaultSettin
             fast_settings(Form::Contact, true, max_iter),
         ),
         (
-            "screw path, after the dense method (linear objectives)",
+            "screw path (linear objectives)",
             fast_settings(Form::Screw, false, max_iter),
         ),
         (
-            "screw path, after the dense method (min_force_norm)",
+            "screw path (min_force_norm)",
             fast_settings(Form::Screw, true, max_iter),
         ),
     ]
@@ -138,7 +138,8 @@ pub struct RawSolve {
     pub raw_violation: Real,
     /// The same after polishing.
     pub polished_violation: Real,
-    /// The objective of the polished answer (SI), if solved.
+    /// The objective of the polished answer (SI), if solved (or almost:
+    /// to clarabel's reduced tolerances).
     pub objective: Option<Real>,
 }
 
@@ -177,11 +178,12 @@ pub fn raw_general_solve(
     polish(&ctx.contacts, &ctx.wrench(), &mut locals, 0.0);
     let (polished_violation, forces) = worst(&locals);
     let solved = sol.status == SolverStatus::Solved;
+    let almost = solved || sol.status == SolverStatus::AlmostSolved;
     RawSolve {
         solved,
         iterations: sol.iterations,
         raw_violation,
         polished_violation,
-        objective: solved.then(|| objective_value(task.objective, &forces)),
+        objective: almost.then(|| objective_value(task.objective, &forces)),
     }
 }

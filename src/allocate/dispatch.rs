@@ -8,7 +8,6 @@ use super::clarabel::{Ladder, Run};
 use super::conclude::{self, Context};
 use super::formulation::Formulation;
 use super::general::contact_space::ContactSpace;
-use super::screw::dense_ipm::DenseProgram;
 use super::screw::layout::ScrewLayout;
 use super::screw::program::ScrewForm;
 use super::settings::{Objective, PathChoice, Settings, Task};
@@ -24,8 +23,8 @@ use crate::spatial::{Twist, Wrench};
 /// The formulation chosen for a grasp and task, before any load.
 #[derive(Clone, Debug)]
 pub(crate) enum Choice {
-    /// The screw path, with its layout and the dense form of its program.
-    Screw(Box<ScrewLayout>, Option<DenseProgram>),
+    /// The screw path, with its layout.
+    Screw(Box<ScrewLayout>),
     /// The general path.
     General,
 }
@@ -57,14 +56,9 @@ pub(crate) fn validate(
 pub(crate) fn plan(grasp: &Grasp, task: &Task, settings: &Settings) -> Result<Plan, AllocateError> {
     let screw = || {
         let scaling = Scaling::of(grasp, &Wrench::ZERO);
-        ScrewLayout::new(grasp, task.friction_margin, &scaling).map(|layout| {
-            // A and P of the screw program do not depend on the load.
-            let ctx = Context::new(grasp, &Wrench::ZERO, *task);
-            let dense = DenseProgram::new(&ScrewForm::new(&layout, &ctx).program);
-            Plan {
-                choice: Choice::Screw(Box::new(layout), dense),
-                path: Path::Screw,
-            }
+        ScrewLayout::new(grasp, task.friction_margin, &scaling).map(|layout| Plan {
+            choice: Choice::Screw(Box::new(layout)),
+            path: Path::Screw,
         })
     };
     let general = |path| Plan {
@@ -285,9 +279,9 @@ pub(crate) fn allocate_planned(
     let ctx = Context::new(grasp, external, *task);
     match &plan.choice {
         Choice::General => allocation(general(&ctx, settings), task.objective, plan.path),
-        Choice::Screw(layout, dense) => {
+        Choice::Screw(layout) => {
             let f = Formulation::Screw(layout, ScrewForm::new(layout, &ctx));
-            let solved = solve::solve(&f, &ctx, settings, screw_ladder(settings), dense.as_ref());
+            let solved = solve::solve(&f, &ctx, settings, screw_ladder(settings), None);
             let (solved, path) = screw_then_general(solved, &ctx, settings);
             allocation(solved, task.objective, path)
         }

@@ -42,6 +42,16 @@ impl<'a> Formulation<'a> {
         }
     }
 
+    /// The objective's constant term (the screw path's `Σ ‖t0_i‖²` for
+    /// `min_force_norm`), which the structured method's relative gap
+    /// counts.
+    pub(crate) fn offset(&self) -> crate::math::Real {
+        match self {
+            Formulation::Screw(_, f) => f.offset,
+            _ => 0.0,
+        }
+    }
+
     /// Which clarabel settings it takes.
     pub(crate) fn form(&self) -> Form {
         match self {

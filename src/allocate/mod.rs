@@ -1,5 +1,6 @@
 //! The grasp force allocator: a second-order cone program, solved by our
-//! own interior-point method where it applies and by clarabel otherwise.
+//! own structured interior-point method, with clarabel as the fallback
+//! and the alternative.
 //!
 //! For contacts `i = 1..N` with normal forces `n_i`, tangential forces
 //! `t_i` and (soft fingers) torsions `τ_i`, and the external wrench
@@ -27,9 +28,10 @@
 //!    the three-contact screw path (`screw/`), where the §5 bi-orthogonal
 //!    basis gives the tangential forces as an affine function of the normal
 //!    forces so that only those (and the torsions) remain;
-//! 3. an engine (`solve.rs`): the screw path's dense interior-point method
-//!    (`screw/dense_ipm.rs`), or clarabel (`clarabel.rs`, with a ladder
-//!    from fast to robust settings);
+//! 3. an engine (`solve.rs`): the structured interior-point method
+//!    (`structured/`, every formulation, each block eliminated so that only
+//!    the 6×6 to 8×8 coupling system is factored), or clarabel
+//!    (`clarabel.rs`, with a ladder from fast to robust settings);
 //! 4. the polish (`polish.rs`) and the independent check (`verify.rs`) of
 //!    the SI forces, or of the escape twist (`conclude.rs`);
 //! 5. the [`Allocation`] (`solution.rs`).
@@ -52,6 +54,7 @@ mod screw;
 mod settings;
 mod solution;
 mod solve;
+mod structured;
 mod verify;
 
 #[doc(hidden)]

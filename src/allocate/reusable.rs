@@ -2,7 +2,12 @@
 //!
 //! Three savings over fresh solves, in order of size:
 //!
-//! 1. **Contact screening** (the linear objectives, general path). At an
+//! 1. **Warm starts**: the structured interior-point method starts each
+//!    cycle from the last cycle's optimum (its `s` and `z` moved a little
+//!    into the interior), on every path and at every size; the loads of a
+//!    control loop move little between cycles, so it needs a few
+//!    iterations where a cold start needs a dozen.
+//! 2. **Contact screening** (the linear objectives, general path). At an
 //!    optimum most contacts of a large grasp carry no force. After each full
 //!    solve the allocator keeps the support: the contacts that carried load
 //!    or were close to it (dual slack under [`SUPPORT_SLACK`] of its scale).
@@ -11,21 +16,15 @@
 //!    (dual slack ≥ 0 to [`KKT_TOL`]), which makes the padded solution
 //!    optimal for the whole grasp. Otherwise the full program is solved and
 //!    the support updated.
-//! 2. **Kept solvers**: the clarabel solvers are kept, and each cycle's
-//!    program is handed to them with clarabel's data updates; the sparsity
-//!    pattern, equilibration and symbolic factorisation are reused. New
-//!    contact data that keeps the structure (same models, same bounds
-//!    present, same objective) is taken the same way.
-//! 3. **Cached geometry and warm starts**: the screw path's §5 basis, map
-//!    and the dense form of its program are computed once per grasp, only
-//!    the load term per cycle; the dense interior-point method solves it,
-//!    warm-started from the last cycle's optimum, and the kept clarabel
-//!    solver only when that does not conclude.
+//! 3. **Kept solvers and cached geometry**: where clarabel has to answer,
+//!    its solver is kept and each cycle's program handed to it with its
+//!    data updates (pattern, equilibration and symbolic factorisation
+//!    reused); the screw path's §5 basis and map are computed once per
+//!    grasp, only the load term per cycle.
 //!
-//! clarabel has no warm start: every solve still begins from its default
-//! point. Every answer goes through the same polish and independent check
-//! as a fresh one, and anything inconclusive is handed to a fresh
-//! allocation, so the answers are those of [`super::allocate`].
+//! Every answer goes through the same polish and independent check as a
+//! fresh one, and anything inconclusive is handed to a fresh allocation,
+//! so the answers are those of [`super::allocate`].
 
 use std::time::Instant;
 
@@ -33,13 +32,13 @@ use super::clarabel::{Outcome, Run, Solver, Sparse, fast_settings};
 use super::conclude::{self, Context};
 use super::dispatch::{self, Choice, Plan};
 use super::formulation::Formulation;
-use super::general::contact_space::ContactSpace;
 use super::general::wrench_space::{WrenchSpace, dual_slacks};
-use super::screw::dense_ipm::{DenseProgram, DenseSolution};
+use super::program::Point;
 use super::screw::program::ScrewForm;
-use super::settings::{EngineChoice, Objective, Settings, Task};
+use super::settings::{EngineChoice, Settings, Task};
 use super::solution::{AllocateError, Allocation, Engine, Status};
 use super::solve::{self, Solved};
+use super::structured::method::Options;
 use crate::grasp::Grasp;
 use crate::math::Real;
 use crate::scaled::Local;
@@ -53,13 +52,21 @@ const SUPPORT_SLACK: Real = 0.05;
 /// and still count as satisfying its KKT condition: the solver's accuracy.
 const KKT_TOL: Real = 1e-9;
 
+/// What is kept for one program between cycles: the structured method's
+/// last point and, where clarabel answered, its solver.
+#[derive(Default)]
+struct Kept {
+    warm: Option<Point>,
+    solver: Option<Solver>,
+}
+
 /// The reduced program over a support.
 struct Screen {
     /// Indices (into the grasp) of the contacts kept.
     support: Vec<usize>,
     /// Those contacts, as a grasp.
     grasp: Grasp,
-    solver: Option<Solver>,
+    kept: Kept,
 }
 
 /// An allocator for one grasp whose external wrench (and contact data)
@@ -82,8 +89,7 @@ pub struct ReusableAllocator {
     task: Task,
     settings: Settings,
     plan: Plan,
-    solver: Option<Solver>,
-    warm: Option<DenseSolution>,
+    kept: Kept,
     screen: Option<Box<Screen>>,
     builds: u32,
     screened: u32,
@@ -105,8 +111,7 @@ impl ReusableAllocator {
             task,
             settings,
             plan,
-            solver: None,
-            warm: None,
+            kept: Kept::default(),
             screen: None,
             builds: 0,
             screened: 0,
@@ -130,7 +135,7 @@ impl ReusableAllocator {
     }
 
     /// Allocates against `external` (N, N·m about the origin), reusing the
-    /// solvers, warm starts and support of the previous calls.
+    /// warm starts, solvers and support of the previous calls.
     pub fn solve(&mut self, external: &Wrench) -> Result<Allocation, AllocateError> {
         dispatch::validate(external, &self.task, &self.settings)?;
         let start = Instant::now();
@@ -139,27 +144,38 @@ impl ReusableAllocator {
             return Ok(a);
         }
         let ctx = Context::new(&self.grasp, external, self.task);
-        let kept = Kept {
-            solver: &mut self.solver,
-            builds: &mut self.builds,
-            settings: &self.settings,
+        let f = match &self.plan.choice {
+            Choice::Screw(layout) => Formulation::Screw(layout, ScrewForm::new(layout, &ctx)),
+            Choice::General => Formulation::general(&ctx),
         };
-        let first = match &self.plan.choice {
-            Choice::Screw(layout, dense) => {
-                let f = Formulation::Screw(layout, ScrewForm::new(layout, &ctx));
-                screw_cycle(&f, dense.as_ref(), &mut self.warm, kept, &ctx)
+        let screening = matches!(f, Formulation::Wrench(_));
+        let answered = self
+            .screen
+            .as_mut()
+            .filter(|_| screening)
+            .and_then(|sc| try_screen(sc, &ctx, &self.settings, &mut self.builds));
+        let first = match answered {
+            Some(run) => {
+                self.screened = self.screened.saturating_add(1);
+                Ok(run)
             }
-            Choice::General => match self.task.objective {
-                Objective::MinForceNorm => {
-                    let f = Formulation::Contact(ContactSpace::new(&ctx));
-                    kept.attempt(&f, &ctx).map(|(run, _)| clarabel_solved(run))
+            None => {
+                let full = cycle(&f, &ctx, &self.settings, &mut self.kept, &mut self.builds);
+                if screening {
+                    // A new support from the full answer's twist.
+                    self.screen = match &full {
+                        Ok((solved, Some(x))) => support_of(&solved.run, &ctx, x)
+                            .and_then(|s| Screen::new(&self.grasp, s))
+                            .map(Box::new),
+                        _ => None,
+                    };
                 }
-                _ => wrench_cycle(&mut self.screen, &mut self.screened, kept, &ctx),
-            },
+                full.map(|(solved, _)| solved)
+            }
         };
         let mut a = match first {
             Ok(solved) => dispatch::allocation(solved, self.task.objective, self.plan.path),
-            // Not conclusive with the kept solver: everything a fresh
+            // Not conclusive with what is kept: everything a fresh
             // allocation would try (robust settings, the other formulation).
             Err(spent) => {
                 let mut a = dispatch::allocate_planned(
@@ -181,21 +197,24 @@ impl ReusableAllocator {
     /// Replaces the contact data. Returns `true` when the kept solver can
     /// take the new grasp's program (same structure: models, which bounds
     /// exist, objective; only values changed) and `false` when it will be
-    /// rebuilt at the next solve. The screened support is dropped either way.
+    /// rebuilt at the next solve. The screened support is dropped either
+    /// way; the warm start is kept (a program of another structure ignores
+    /// it).
     pub fn update_grasp(&mut self, grasp: Grasp) -> Result<bool, AllocateError> {
         let plan = dispatch::plan(&grasp, &self.task, &self.settings)?;
         let probe = Wrench::ZERO;
         let ctx = Context::new(&grasp, &probe, self.task);
         let program = match &plan.choice {
-            Choice::Screw(layout, _) => ScrewForm::new(layout, &ctx).program,
+            Choice::Screw(layout) => ScrewForm::new(layout, &ctx).program,
             Choice::General => Formulation::general(&ctx).program().clone(),
         };
         let kept = self
+            .kept
             .solver
             .as_ref()
             .is_some_and(|s| s.same_pattern(&Sparse::of(&program)));
         if !kept {
-            self.solver = None;
+            self.kept.solver = None;
         }
         self.screen = None;
         self.grasp = grasp;
@@ -204,13 +223,53 @@ impl ReusableAllocator {
     }
 }
 
-/// A clarabel run's result.
-fn clarabel_solved(run: Run) -> Solved {
-    Solved {
-        run,
-        engine: Engine::Clarabel,
-        warm: None,
+/// One cycle of one program: the structured method from the last cycle's
+/// point, then the kept clarabel solver where it does not conclude. `Ok`
+/// with the answer and the point it came from (for the support), `Err`
+/// with the iterations spent.
+fn cycle(
+    f: &Formulation<'_>,
+    ctx: &Context<'_>,
+    settings: &Settings,
+    kept: &mut Kept,
+    builds: &mut u32,
+) -> Result<(Solved, Option<Vec<Real>>), u32> {
+    let mut spent = 0;
+    if settings.engine != EngineChoice::Clarabel {
+        let options = Options::with_limit(settings.max_iterations);
+        match solve::structured(f, ctx, &options, kept.warm.as_ref()) {
+            Ok(solved) => {
+                kept.warm.clone_from(&solved.warm);
+                let x = solved.warm.as_ref().map(|p| p.x.clone());
+                return Ok((solved, x));
+            }
+            Err(iterations) => {
+                kept.warm = None;
+                spent = iterations;
+                if settings.engine == EngineChoice::Structured {
+                    return Err(spent);
+                }
+            }
+        }
     }
+    attempt(&mut kept.solver, builds, f, ctx, settings)
+        .map(|(mut run, outcome)| {
+            run.iterations = run.iterations.saturating_add(spent);
+            run.attempts = run.attempts.saturating_add(u32::from(spent > 0));
+            let x = match outcome {
+                Outcome::Solved { point, .. } => Some(point.x),
+                _ => None,
+            };
+            (
+                Solved {
+                    run,
+                    engine: Engine::Clarabel,
+                    warm: None,
+                },
+                x,
+            )
+        })
+        .map_err(|more| more.saturating_add(spent))
 }
 
 impl Screen {
@@ -219,7 +278,7 @@ impl Screen {
         Some(Screen {
             grasp: sub,
             support,
-            solver: None,
+            kept: Kept::default(),
         })
     }
 }
@@ -251,17 +310,18 @@ fn try_screen(
     ctx: &Context<'_>,
     settings: &Settings,
     builds: &mut u32,
-) -> Option<Run> {
+) -> Option<Solved> {
     let sub = Context::new(&screen.grasp, ctx.external, ctx.task);
     let f = Formulation::Wrench(WrenchSpace::new(&sub));
-    let (run, outcome) = attempt(&mut screen.solver, builds, &f, &sub, settings).ok()?;
-    let (Status::Optimal(_), Outcome::Solved { point, .. }) = (&run.status, &outcome) else {
+    let (solved, x) = cycle(&f, &sub, settings, &mut screen.kept, builds).ok()?;
+    let x = x?;
+    let Status::Optimal(opt) = &solved.run.status else {
         return None;
     };
     // KKT for the contacts left out: dual slack ≥ 0 under the twist, all in
     // the support's scaled units.
     let whole = Context::with_scaling(ctx.grasp, ctx.external, ctx.task, sub.scaling);
-    let (slacks, scale) = dual_slacks(&whole, point.x.get(..6)?);
+    let (slacks, scale) = dual_slacks(&whole, x.get(..6)?);
     let mut kept = vec![false; ctx.grasp.len()];
     for &i in &screen.support {
         kept[i] = true;
@@ -271,101 +331,28 @@ fn try_screen(
         return None;
     }
     // The support's forces, in the whole grasp's units; zeros elsewhere.
-    let unit = sub.scaling.force / ctx.scaling.force;
     let mut locals = vec![Local::zeros(); ctx.grasp.len()];
-    let Formulation::Wrench(w) = &f else {
-        return None;
-    };
-    for (k, v) in w.locals(&sub, point).into_iter().enumerate() {
-        locals[screen.support[k]] = v * unit;
+    for (k, c) in opt.contacts.iter().enumerate() {
+        let i = screen.support[k];
+        locals[i] =
+            ctx.contacts[i].from_si(c.normal_force, &c.tangential_force, c.torsion, &ctx.scaling);
     }
     let status = conclude::optimum(ctx, locals);
-    matches!(status, Status::Optimal(_)).then_some(Run {
-        status,
-        iterations: run.iterations,
-        attempts: 1,
+    matches!(status, Status::Optimal(_)).then_some(Solved {
+        run: Run {
+            status,
+            iterations: solved.run.iterations,
+            attempts: 1,
+        },
+        engine: solved.engine,
+        warm: None,
     })
 }
 
-/// A kept clarabel solver, the count of solvers built, and the settings.
-struct Kept<'a> {
-    solver: &'a mut Option<Solver>,
-    builds: &'a mut u32,
-    settings: &'a Settings,
-}
-
-impl Kept<'_> {
-    /// One attempt with the kept solver, given this cycle's program (or a
-    /// new solver when there is none or its pattern differs): `Ok` with the
-    /// run and clarabel's outcome when conclusive, `Err(iterations spent)`
-    /// otherwise.
-    fn attempt(self, f: &Formulation<'_>, ctx: &Context<'_>) -> Result<(Run, Outcome), u32> {
-        attempt(self.solver, self.builds, f, ctx, self.settings)
-    }
-}
-
-/// One screw-path cycle: the dense method from the last cycle's optimum,
-/// the kept clarabel solver where it does not conclude.
-fn screw_cycle(
-    f: &Formulation<'_>,
-    dense: Option<&DenseProgram>,
-    warm: &mut Option<DenseSolution>,
-    kept: Kept<'_>,
-    ctx: &Context<'_>,
-) -> Result<Solved, u32> {
-    let tried = match (dense, kept.settings.engine) {
-        (Some(d), EngineChoice::Auto) => {
-            Some(solve::dense(f, d, ctx, kept.settings, warm.as_ref()))
-        }
-        _ => None,
-    };
-    let spent = match tried {
-        Some(Ok(solved)) => {
-            warm.clone_from(&solved.warm);
-            return Ok(solved);
-        }
-        Some(Err(spent)) => spent,
-        None => 0,
-    };
-    *warm = None;
-    kept.attempt(f, ctx)
-        .map(|(mut run, _)| {
-            run.iterations = run.iterations.saturating_add(spent);
-            run.attempts = run.attempts.saturating_add(u32::from(tried.is_some()));
-            clarabel_solved(run)
-        })
-        .map_err(|more| more.saturating_add(spent))
-}
-
-/// One wrench-space cycle: the screened support where it answers, else the
-/// whole program with the kept solver, whose answer gives the next support.
-fn wrench_cycle(
-    screen: &mut Option<Box<Screen>>,
-    screened: &mut u32,
-    kept: Kept<'_>,
-    ctx: &Context<'_>,
-) -> Result<Solved, u32> {
-    let answered = screen
-        .as_mut()
-        .and_then(|sc| try_screen(sc, ctx, kept.settings, &mut *kept.builds));
-    if let Some(run) = answered {
-        *screened = screened.saturating_add(1);
-        return Ok(clarabel_solved(run));
-    }
-    let f = Formulation::Wrench(WrenchSpace::new(ctx));
-    let full = kept.attempt(&f, ctx);
-    *screen = match &full {
-        Ok((run, Outcome::Solved { point, .. })) => support_of(run, ctx, &point.x)
-            .and_then(|s| Screen::new(ctx.grasp, s))
-            .map(Box::new),
-        _ => None,
-    };
-    full.map(|(run, _)| clarabel_solved(run))
-}
-
-/// One attempt with the kept solver, given this cycle's program (or a new
-/// solver when there is none or its pattern differs): `Ok` with the run
-/// and clarabel's outcome when conclusive, `Err(iterations spent)` otherwise.
+/// One attempt with the kept clarabel solver, given this cycle's program
+/// (or a new solver when there is none or its pattern differs): `Ok` with
+/// the run and clarabel's outcome when conclusive, `Err(iterations spent)`
+/// otherwise.
 fn attempt(
     slot: &mut Option<Solver>,
     builds: &mut u32,

@@ -154,11 +154,14 @@ impl PathChoice {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EngineChoice {
-    /// Our own interior-point method where the formulation has one (the
-    /// screw path's dense method), clarabel where it does not or where that
-    /// method does not conclude.
+    /// Our own structured interior-point method first; clarabel where it
+    /// does not conclude (it then proves infeasibility, or finds an optimum
+    /// the method's tolerances missed).
     #[default]
     Auto,
+    /// Our own method alone: where it does not conclude, solver failure
+    /// (`SolverTrouble::NotConcluded`).
+    Structured,
     /// clarabel alone.
     Clarabel,
 }
@@ -168,6 +171,7 @@ impl EngineChoice {
     pub fn name(&self) -> &'static str {
         match self {
             EngineChoice::Auto => "auto",
+            EngineChoice::Structured => "structured",
             EngineChoice::Clarabel => "clarabel",
         }
     }
@@ -183,8 +187,8 @@ pub struct Settings {
     /// Which solver to use.
     pub engine: EngineChoice,
     /// The most interior-point iterations one attempt of any solver may
-    /// take (clarabel's `max_iter`; the dense method stops earlier, at its
-    /// own limit of 30, and hands over). The measured need is 7 to 15.
+    /// take (clarabel's `max_iter`; the structured method stops earlier, at
+    /// its own limit of 40, and hands over). The measured need is 7 to 20.
     pub max_iterations: u32,
 }
 

@@ -51,9 +51,11 @@ impl From<PathArg> for PathChoice {
 /// A solver on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum EngineArg {
-    /// Our own interior-point method where it applies, clarabel otherwise
-    /// and as the fallback.
+    /// Our own structured interior-point method, clarabel where it does
+    /// not conclude.
     Auto,
+    /// Our own method alone (solver failure where it does not conclude).
+    Structured,
     /// clarabel alone.
     Clarabel,
 }
@@ -62,6 +64,7 @@ impl From<EngineArg> for EngineChoice {
     fn from(e: EngineArg) -> EngineChoice {
         match e {
             EngineArg::Auto => EngineChoice::Auto,
+            EngineArg::Structured => EngineChoice::Structured,
             EngineArg::Clarabel => EngineChoice::Clarabel,
         }
     }

@@ -130,15 +130,19 @@ impl ScrewForm {
     /// `G_t` the scaled grasp-matrix columns of `a1, a2, b` (the normal
     /// parts also carry the bound rows' multipliers, so they are not used).
     fn multipliers(&self, layout: &ScrewLayout, ctx: &Context<'_>, z: &Point) -> Option<Vec<Real>> {
-        let mut rows: Vec<[Real; 6]> = Vec::new();
-        let mut rhs = Vec::new();
+        // At most 9 rows (3 contacts × a1, a2, b), zero-padded: a
+        // fixed-size least-squares solve by QR, no allocation (this runs
+        // on every certificate the method offers).
+        let mut a = nalgebra::SMatrix::<Real, 9, 6>::zeros();
+        let mut rhs = nalgebra::SVector::<Real, 9>::zeros();
+        let mut row = 0;
         for (i, sc) in ctx.contacts.iter().enumerate() {
             let g = sc.columns();
             let duals = z.duals(&self.program, i);
             let mut take = |k: usize, r: usize| -> Option<()> {
-                let col = g.column(k);
-                rows.push([col[0], col[1], col[2], col[3], col[4], col[5]]);
-                rhs.push(*duals.get(r)?);
+                a.row_mut(row).copy_from(&g.column(k).transpose());
+                rhs[row] = *duals.get(r)?;
+                row += 1;
                 Some(())
             };
             take(1, 1)?;
@@ -147,11 +151,8 @@ impl ScrewForm {
                 take(3, 3)?;
             }
         }
-        let a = nalgebra::DMatrix::from_fn(rows.len(), 6, |r, c| rows[r][c]);
-        let lambda = a
-            .svd(true, true)
-            .solve(&nalgebra::DVector::from_vec(rhs), 1e-14)
-            .ok()?;
+        let (q, r) = a.qr().unpack();
+        let lambda = r.solve_upper_triangular(&(q.transpose() * rhs))?;
         Some(lambda.iter().copied().collect())
     }
 

@@ -155,7 +155,7 @@ fn progress(steps: usize) -> ProgressBar {
 /// The machine, the build, and the engines' settings.
 fn machine_section(repeat: u32) -> Vec<Block> {
     let m = measure::machine();
-    let (feas, gap, iters) = screwgrasp::allocate::bench_support::dense_tolerances();
+    let (feas, gap, iters) = screwgrasp::allocate::bench_support::structured_tolerances();
     let mut blocks = vec![
         Block::Heading(1, "Machine and build".into()),
         Block::Table(
@@ -175,7 +175,7 @@ fn machine_section(repeat: u32) -> Vec<Block> {
             ],
         ),
         Block::Paragraph(format!(
-            "clarabel settings of each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off). The screw path first runs screwgrasp's dense interior-point method (feasibility {feas:.0e}, relative gap {gap:.0e}, at most {iters} iterations) and calls clarabel only where that does not converge, as on every infeasible problem:"
+            "Every formulation first runs screwgrasp's structured interior-point method (feasibility {feas:.0e}, relative gap {gap:.0e}, at most {iters} iterations; infeasibility proven by a verified certificate as its iterates run off) and calls clarabel only where that does not conclude. clarabel's settings for each formulation's first attempt (a second, robust attempt uses clarabel's defaults with the same tolerances; verbose and presolve are always off):"
         )),
     ];
     blocks.push(Block::Table(
@@ -472,7 +472,7 @@ fn reuse_section(w: &mut Writer, bar: &ProgressBar, repeat: u32) -> Result<Vec<B
         .collect();
     Ok(vec![
         Block::Heading(1, "Repeated solves".into()),
-        Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (for three contacts the screw path's dense method warm-started from the last cycle; for more, kept clarabel solvers and contact screening from the second cycle) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()),
+        Block::Paragraph("A control loop: each grasp under a slowly turning extra load, one allocation per cycle; the reusable allocator (the structured interior-point method warm-started from the last cycle's point, at every size; for many contacts, contact screening from the second cycle; kept clarabel solvers where the method hands over) against a fresh allocation each cycle. Median over the grasps of each one's median cycle time.".into()),
         w.figure(
             "reusable.svg".into(),
             figures::grouped(
