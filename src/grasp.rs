@@ -4,6 +4,7 @@
 //! spread (the geometry behind [`crate::scaled`]'s scales), and the net
 //! wrench of given contact forces.
 
+use crate::agent::{Agent, validate_agents};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind};
 use crate::math::{Real, Vector3};
@@ -16,10 +17,12 @@ use crate::spatial::Wrench;
 /// than a grasp.
 pub const MAX_CONTACTS: usize = 100_000;
 
-/// A validated set of contacts on one rigid object, in the object frame.
+/// A validated set of contacts on one rigid object, in the object frame,
+/// and the agents (fingers, robots) that own some of them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grasp {
     contacts: Vec<Contact>,
+    agents: Vec<Agent>,
 }
 
 impl Grasp {
@@ -42,7 +45,39 @@ impl Grasp {
             c.validate()
                 .map_err(|e| e.within(&format!("contacts[{i}]")))?;
         }
-        Ok(Grasp { contacts })
+        Ok(Grasp {
+            contacts,
+            agents: Vec::new(),
+        })
+    }
+
+    /// The same grasp with `agents` (replacing any it had), validated:
+    /// indices in range, no contact in two agents, unique names, Jacobians
+    /// of `3k` rows, finite numbers, positive limits, biases within their
+    /// limits. Errors name the field as `agents[a].field`.
+    pub fn with_agents(mut self, agents: Vec<Agent>) -> Result<Grasp, InputError> {
+        validate_agents(&agents, self.contacts.len())?;
+        self.agents = agents;
+        Ok(self)
+    }
+
+    /// The same contacts without the agents: the relaxation whose optimum,
+    /// when it keeps every agent's limits, is the optimum with them.
+    pub(crate) fn without_agents(&self) -> Grasp {
+        Grasp {
+            contacts: self.contacts.clone(),
+            agents: Vec::new(),
+        }
+    }
+
+    /// Whether any agent constrains the forces (a total or joint limit).
+    pub fn has_agent_limits(&self) -> bool {
+        self.agents.iter().any(Agent::constrains)
+    }
+
+    /// The agents, in the order given (empty when there are none).
+    pub fn agents(&self) -> &[Agent] {
+        &self.agents
     }
 
     /// The contacts, in the order given.
@@ -80,7 +115,10 @@ impl Grasp {
                 Contact { model, ..*c }
             })
             .collect();
-        Grasp { contacts }
+        Grasp {
+            contacts,
+            agents: self.agents.clone(),
+        }
     }
 
     /// The centroid of the contact points (m, object frame).

@@ -85,6 +85,7 @@
 // for NaN, so a NaN input takes the refusing branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod agent;
 pub mod allocate;
 pub mod closed_form;
 pub mod contact;
@@ -100,10 +101,11 @@ pub mod screw;
 pub mod shape;
 pub mod spatial;
 
+pub use agent::{Agent, AgentLimit, JointModel};
 pub use allocate::{
-    AllocateError, Allocation, Certificate, ContactForce, EngineChoice, ForceClosure, Objective,
-    Optimum, Path, PathChoice, ReusableAllocator, Settings, SolverTrouble, Status, Task, allocate,
-    check_certificate, check_forces, compare_with_analytic, force_closure,
+    AgentForces, AgentMotion, AllocateError, Allocation, Certificate, ContactForce, EngineChoice,
+    ForceClosure, Objective, Optimum, Path, PathChoice, ReusableAllocator, Settings, SolverTrouble,
+    Status, Task, allocate, check_certificate, check_forces, compare_with_analytic, force_closure,
     min_friction_for_closure,
 };
 pub use contact::{Contact, ContactModel, tangent_basis};

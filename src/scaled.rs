@@ -18,6 +18,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::agent::AgentLimit;
 use crate::contact::{Contact, ContactModel};
 use crate::grasp::Grasp;
 use crate::math::{Real, Vector3};
@@ -322,6 +323,108 @@ impl ScaledContact {
             0.0
         };
         Local::new(normal / f, a(&self.e1), a(&self.e2), b)
+    }
+}
+
+impl ScaledContact {
+    /// The coefficients on the local variables `(n, a1, a2, b)` of the
+    /// linear functional `d · (f / F)` of the contact's force `f`:
+    /// `(d · ν, μ' d · e1, μ' d · e2, 0)` (a torsion maps to no joint).
+    pub fn force_coefficients(&self, d: &Vector3) -> Local {
+        let f = Real::from(u8::from(self.kind.has_friction())) * self.mu;
+        Local::new(
+            d.dot(&self.nu),
+            f * d.dot(&self.e1),
+            f * d.dot(&self.e2),
+            0.0,
+        )
+    }
+}
+
+/// One of an agent's limits as a scaled linear row over the contact
+/// forces: `Σ_i d_i · (f_i / F) ≤ bound`, the `d_i` of order one.
+///
+/// A joint limit `|τ_j| ≤ max_j`, `τ_j = Σ_i J_i[:, j] · f_i + bias_j`, is
+/// two rows with `d_i = ±J_i[:, j] / σ_j` and bound `(max_j ∓ bias_j) /
+/// (F σ_j)`, `σ_j` (m) the norm of the joint's Jacobian column; a total
+/// `Σ n_i ≤ T` is one row with `d_i = ν_i`, bound `T / F`. Rows whose
+/// bound exceeds [`BOUND_CAP`] (a limit a billion times what the load can
+/// need) or whose column is zero are left out: the independent check
+/// still verifies every limit from the SI forces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentRow {
+    /// The agent (index into [`Grasp::agents`]).
+    pub agent: usize,
+    /// Which of its limits.
+    pub limit: AgentLimit,
+    /// `+1` for `τ_j ≤ max_j`, `−1` for `−τ_j ≤ max_j` (and the total).
+    pub sign: Real,
+    /// `(contact index in the grasp, d_i)`.
+    pub terms: Vec<(usize, Vector3)>,
+    /// The scaled bound.
+    pub bound: Real,
+    /// `σ_j` (m) of a joint row, 1 for a total: a multiplier `m` of the row
+    /// is `m / σ_j` of joint velocity in a certificate.
+    pub scale: Real,
+}
+
+impl AgentRow {
+    /// Every limit row of a grasp's agents, agent by agent, in scaled units.
+    pub fn all(grasp: &Grasp, scaling: &Scaling) -> Vec<AgentRow> {
+        let mut rows = Vec::new();
+        let f = scaling.force;
+        let kept = |bound: Real| bound <= BOUND_CAP;
+        for (a, agent) in grasp.agents().iter().enumerate() {
+            if let Some(t) = agent.max_total_normal_force.filter(|t| kept(t / f)) {
+                rows.push(AgentRow {
+                    agent: a,
+                    limit: AgentLimit::TotalNormalForce,
+                    sign: 1.0,
+                    terms: agent
+                        .contacts
+                        .iter()
+                        .map(|&i| (i, grasp.contacts()[i].normal.into_inner()))
+                        .collect(),
+                    bound: t / f,
+                    scale: 1.0,
+                });
+            }
+            let Some(joints) = &agent.joints else {
+                continue;
+            };
+            let Some(max) = &joints.max_torque else {
+                continue;
+            };
+            for (q, (hi, bias)) in max.iter().zip(&joints.bias).enumerate() {
+                let cols: Vec<Vector3> = (0..agent.contacts.len())
+                    .map(|j| joints.column(j, q))
+                    .collect();
+                let sigma = joints.column_norm(q);
+                if !(sigma > 0.0 && sigma.is_finite()) {
+                    continue;
+                }
+                for sign in [1.0, -1.0] {
+                    let bound = (hi - sign * bias) / (f * sigma);
+                    if !kept(bound) {
+                        continue;
+                    }
+                    rows.push(AgentRow {
+                        agent: a,
+                        limit: AgentLimit::Joint(q),
+                        sign,
+                        terms: agent
+                            .contacts
+                            .iter()
+                            .zip(&cols)
+                            .map(|(&i, c)| (i, c * (sign / sigma)))
+                            .collect(),
+                        bound,
+                        scale: sigma,
+                    });
+                }
+            }
+        }
+        rows
     }
 }
 

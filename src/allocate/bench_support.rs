@@ -175,7 +175,7 @@ pub fn raw_general_solve(
         )
     };
     let (raw_violation, _) = worst(&locals);
-    polish(&ctx.contacts, &ctx.wrench(), &mut locals, 0.0);
+    polish(&ctx.contacts, &ctx.rows, &ctx.wrench(), &mut locals, 0.0);
     let (polished_violation, forces) = worst(&locals);
     let solved = sol.status == SolverStatus::Solved;
     let almost = solved || sol.status == SolverStatus::AlmostSolved;

@@ -1,15 +1,18 @@
 //! The optimum beside the analytic allocation, for three contacts.
 
-use super::solution::Allocation;
+use super::solution::{Allocation, ContactForce};
+use super::verify::{agent_forces, broken_limits};
+use crate::agent::AgentLimit;
 use crate::closed_form::{AnalyticAllocation, AnalyticError, analytic_allocation};
 use crate::contact::Contact;
 use crate::grasp::Grasp;
 use crate::math::Real;
+use crate::scaled::Scaling;
 use crate::screw::Screw;
 use crate::spatial::Wrench;
 
 /// What the cone program's optimum gains over the paper's closed forms.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AnalyticComparison {
     /// The analytic allocation (§4 normal forces, §5 friction forces).
     pub analytic: AnalyticAllocation,
@@ -24,6 +27,13 @@ pub struct AnalyticComparison {
     /// `W_T = −w_ext − Σ n_i N_i − Σ τ_i Ω N_i`, and the optimiser's own:
     /// a consistency check that is at rounding level.
     pub optimum_check: Option<Real>,
+    /// Per agent of the grasp: the analytic allocation's joint torques `τ =
+    /// Jᵀ f_a + bias` (N·m), `None` without a Jacobian (empty without
+    /// agents). The closed forms know nothing of the agents' limits.
+    pub joint_torques: Vec<Option<Vec<Real>>>,
+    /// The agents' limits the analytic allocation breaks, as `(agent,
+    /// limit)`: beyond the limit by more than the check's tolerance.
+    pub broken_limits: Vec<(usize, AgentLimit)>,
 }
 
 /// Compares `allocation` (of three contacts holding the object against
@@ -58,11 +68,28 @@ pub fn compare_with_analytic(
                     .map(|i| (t[i] - forces[i].tangential_force).norm())
                     .fold(0.0, Real::max)
             });
+            let analytic_forces: Vec<ContactForce> = (0..3)
+                .map(|i| {
+                    let (n, t) = (analytic.normal_forces[i], analytic.tangential_forces[i]);
+                    ContactForce {
+                        force: contacts[i].normal.into_inner() * n + t,
+                        normal_force: n,
+                        tangential_force: t,
+                        ..ContactForce::ZERO
+                    }
+                })
+                .collect();
+            let scale = Scaling::of(grasp, external).force;
             AnalyticComparison {
                 analytic,
                 optimum_normal_sum,
                 saving,
                 optimum_check,
+                joint_torques: agent_forces(grasp, &analytic_forces, scale)
+                    .into_iter()
+                    .map(|a| a.joint_torques)
+                    .collect(),
+                broken_limits: broken_limits(grasp, &analytic_forces, scale),
             }
         }),
     )

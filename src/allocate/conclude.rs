@@ -4,11 +4,12 @@
 
 use super::polish::polish;
 use super::settings::{Objective, Task};
-use super::solution::{Certificate, ContactForce, Optimum, SolverTrouble, Status};
-use super::verify::{CONE_TOL, check_certificate, check_forces};
+use super::solution::{AgentMotion, Certificate, ContactForce, Optimum, SolverTrouble, Status};
+use super::verify::{CONE_TOL, agent_forces, blocking_limits, check_certificate, check_forces};
+use crate::agent::AgentLimit;
 use crate::grasp::Grasp;
 use crate::math::{Real, Vector3};
-use crate::scaled::{BOUND_CAP, Local, ScaledContact, Scaling};
+use crate::scaled::{AgentRow, BOUND_CAP, Local, ScaledContact, Scaling};
 use crate::spatial::{Twist, Wrench};
 
 /// One problem, scaled: what every formulation is built from and every
@@ -20,6 +21,8 @@ pub(crate) struct Context<'a> {
     pub task: Task,
     pub scaling: Scaling,
     pub contacts: Vec<ScaledContact>,
+    /// The agents' limits as scaled rows (empty without agents).
+    pub rows: Vec<AgentRow>,
 }
 
 impl<'a> Context<'a> {
@@ -39,6 +42,7 @@ impl<'a> Context<'a> {
             external,
             task,
             contacts: ScaledContact::all(grasp, task.friction_margin, &scaling),
+            rows: AgentRow::all(grasp, &scaling),
             scaling,
         }
     }
@@ -67,7 +71,7 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
     let w = ctx.wrench();
     let attempt = |snap: Real| {
         let mut x = locals.clone();
-        polish(&ctx.contacts, &w, &mut x, snap);
+        polish(&ctx.contacts, &ctx.rows, &w, &mut x, snap);
         let forces = contact_forces(ctx, &x);
         let check = check_forces(ctx.grasp, ctx.external, ctx.task.friction_margin, &forces);
         (forces, check)
@@ -80,6 +84,7 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
         Status::Optimal(Optimum {
             objective_value: objective_value(ctx.task.objective, &forces),
             residual: check.residual,
+            agents: agent_forces(ctx.grasp, &forces, check.force_scale),
             contacts: forces,
         })
     } else {
@@ -141,32 +146,72 @@ pub(crate) fn objective_value(objective: Objective, forces: &[ContactForce]) -> 
     }
 }
 
-/// The status of a claimed infeasibility with its escape twist (if one
-/// could be read off the engine's certificate).
-pub(crate) fn escape(ctx: &Context<'_>, twist: Option<Twist>) -> Status {
-    match twist {
-        Some(t) if check_certificate(ctx.grasp, ctx.external, ctx.task.friction_margin, &t) => {
-            Status::Infeasible(Certificate { twist: t })
+/// The status of a claimed infeasibility with its certificate (if one
+/// could be read off the engine's answer): verified, with the agent limits
+/// it leans on.
+pub(crate) fn escape(ctx: &Context<'_>, certificate: Option<Certificate>) -> Status {
+    let (grasp, external, margin) = (ctx.grasp, ctx.external, ctx.task.friction_margin);
+    match certificate {
+        Some(mut c) if check_certificate(grasp, external, margin, &c) => {
+            c.blocking = blocking_limits(grasp, external, margin, &c);
+            Status::Infeasible(c)
         }
         _ => Status::SolverFailure(SolverTrouble::UnverifiedInfeasibility),
     }
 }
 
-/// The escape twist (SI, about the origin) from the multipliers `λ` of the
-/// six scaled equilibrium rows: `v(c) = λ_f`, `ω = λ_m / L`, normalised so
-/// that `|v(c)|² + |ω L|² = 1`.
-pub(crate) fn twist_from_multipliers(scaling: &Scaling, lambda: &[Real]) -> Option<Twist> {
+/// The certificate (SI, twist about the origin) from the multipliers `λ`
+/// of the six scaled equilibrium rows and `m` of the agent rows
+/// ([`Context::rows`], in order; empty without agents): `v(c) = λ_f`, `ω =
+/// λ_m / L`, each agent's joint velocities `q̇_j = −Σ ± m_r / σ_j` over its
+/// two rows of joint `j`, its total multiplier `ρ_a = m_r` of its total row,
+/// all divided by the norm of `(λ, m)`, so that without agents `|v(c)|² +
+/// |ω L|² = 1`.
+pub(crate) fn certificate_from_multipliers(
+    ctx: &Context<'_>,
+    lambda: &[Real],
+    rows: &[Real],
+) -> Option<Certificate> {
     let [l0, l1, l2, l3, l4, l5] = *lambda.get(..6)? else {
         return None;
     };
+    let rows = rows.get(..ctx.rows.len())?;
     let v_c = Vector3::new(l0, l1, l2);
     let w_l = Vector3::new(l3, l4, l5);
-    let norm = (v_c.norm_squared() + w_l.norm_squared()).sqrt();
+    let m2: Real = rows.iter().map(|m| m * m).sum();
+    let norm = (v_c.norm_squared() + w_l.norm_squared() + m2).sqrt();
     if !(norm > 0.0 && norm.is_finite()) {
         return None;
     }
     let (v_c, w_l) = (v_c / norm, w_l / norm);
-    let omega = w_l / scaling.length;
-    // v(o) = v(c) + ω × (o − c) = v(c) − ω × c.
-    Some(Twist::new(omega, v_c - omega.cross(&scaling.center)))
+    let omega = w_l / ctx.scaling.length;
+    let mut agents = vec![AgentMotion::default(); ctx.grasp.agents().len()];
+    for (row, m) in ctx.rows.iter().zip(rows) {
+        let m = m / norm;
+        if m == 0.0 {
+            continue;
+        }
+        let motion = &mut agents[row.agent];
+        match row.limit {
+            AgentLimit::TotalNormalForce => {
+                *motion.total_normal_multiplier.get_or_insert(0.0) += m;
+            }
+            AgentLimit::Joint(q) => {
+                let joints = ctx.grasp.agents()[row.agent].joints.as_ref()?.joints();
+                let qdot = motion
+                    .joint_velocities
+                    .get_or_insert_with(|| vec![0.0; joints]);
+                qdot[q] -= row.sign * m / row.scale;
+            }
+        }
+    }
+    if agents.iter().all(|a| *a == AgentMotion::default()) {
+        agents.clear();
+    }
+    Some(Certificate {
+        // v(o) = v(c) + ω × (o − c) = v(c) − ω × c.
+        twist: Twist::new(omega, v_c - omega.cross(&ctx.scaling.center)),
+        agents,
+        blocking: Vec::new(),
+    })
 }

@@ -12,9 +12,11 @@ use super::screw::layout::ScrewLayout;
 use super::screw::program::ScrewForm;
 use super::settings::{Objective, PathChoice, Settings, Task};
 use super::solution::{
-    AllocateError, Allocation, ContactForce, Engine, Fallback, Optimum, Path, SolverInfo, Status,
+    AllocateError, Allocation, Certificate, ContactForce, Engine, Fallback, Optimum, Path,
+    SolverInfo, Status,
 };
 use super::solve::{self, Solved};
+use super::verify::{agent_forces, check_forces};
 use crate::grasp::Grasp;
 use crate::math::{Real, Vector3};
 use crate::scaled::{Scaling, length_scale};
@@ -103,8 +105,10 @@ fn zero_load(grasp: &Grasp, external: &Wrench, task: &Task) -> Option<Allocation
     let unloaded =
         *external == Wrench::ZERO && grasp.contacts().iter().all(|c| c.min_normal_force == 0.0);
     unloaded.then(|| {
+        let contacts = vec![ContactForce::ZERO; grasp.len()];
         let optimum = Optimum {
-            contacts: vec![ContactForce::ZERO; grasp.len()],
+            agents: agent_forces(grasp, &contacts, Scaling::of(grasp, external).force),
+            contacts,
             objective_value: 0.0,
             residual: 0.0,
         };
@@ -155,7 +159,7 @@ fn coincident_infeasible(grasp: &Grasp, external: &Wrench, task: &Task) -> Optio
     let omega = perp / size / length_scale(grasp, external);
     let twist = Twist::new(omega, -omega.cross(&center));
     let ctx = Context::new(grasp, external, *task);
-    match conclude::escape(&ctx, Some(twist)) {
+    match conclude::escape(&ctx, Some(Certificate::of_twist(twist))) {
         status @ Status::Infeasible(_) => Some(answered(status, task, Path::CoincidentContacts)),
         _ => None,
     }
@@ -265,8 +269,76 @@ pub fn allocate(
     Ok(a)
 }
 
-/// [`allocate`] with the plan made (and the inputs checked).
+/// The answer of the relaxation without the agents' limits, if it is the
+/// answer with them: an optimum that keeps every limit (checked from its
+/// SI forces, [`check_forces`]) is optimal for the constrained problem too,
+/// and a certificate without agent terms proves it infeasible too. `Err`
+/// gives the relaxation's cost (it counts) when the full program must be
+/// solved: a limit is broken, or the relaxation failed.
+///
+/// Solving the relaxation first makes limits that do not bind change
+/// nothing at all (the same program is solved), and costs one more solve
+/// where they bind.
+pub(crate) fn within_limits(
+    grasp: &Grasp,
+    external: &Wrench,
+    task: &Task,
+    mut relaxed: Allocation,
+) -> Result<Allocation, Spent> {
+    let spent = Spent {
+        iterations: relaxed.solver.iterations,
+        attempts: relaxed.solver.attempts,
+    };
+    match &mut relaxed.status {
+        Status::Optimal(o) => {
+            let check = check_forces(grasp, external, task.friction_margin, &o.contacts);
+            if !check.passes() {
+                return Err(spent);
+            }
+            o.agents = agent_forces(grasp, &o.contacts, check.force_scale);
+            Ok(relaxed)
+        }
+        Status::Infeasible(_) => Ok(relaxed),
+        Status::SolverFailure(_) => Err(spent),
+    }
+}
+
+/// The cost of an attempt whose answer was not kept.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Spent {
+    iterations: u32,
+    attempts: u32,
+}
+
+/// `a` with the cost of an earlier attempt added.
+pub(crate) fn with_cost_of(mut a: Allocation, before: Spent) -> Allocation {
+    a.solver.iterations = a.solver.iterations.saturating_add(before.iterations);
+    a.solver.attempts = a.solver.attempts.saturating_add(before.attempts);
+    a
+}
+
+/// [`allocate`] with the plan made (and the inputs checked): with agents'
+/// limits, the relaxation without them first ([`within_limits`]).
 pub(crate) fn allocate_planned(
+    plan: &Plan,
+    grasp: &Grasp,
+    external: &Wrench,
+    task: &Task,
+    settings: &Settings,
+) -> Allocation {
+    if !grasp.has_agent_limits() {
+        return allocate_whole(plan, grasp, external, task, settings);
+    }
+    let relaxed = allocate_whole(plan, &grasp.without_agents(), external, task, settings);
+    match within_limits(grasp, external, task, relaxed) {
+        Ok(a) => a,
+        Err(spent) => with_cost_of(allocate_whole(plan, grasp, external, task, settings), spent),
+    }
+}
+
+/// One grasp's program, whole (agents' limits included): the exact
+/// answers, else the plan's path.
+pub(crate) fn allocate_whole(
     plan: &Plan,
     grasp: &Grasp,
     external: &Wrench,

@@ -67,8 +67,8 @@ pub use reusable::ReusableAllocator;
 pub use screw::layout::SCREW_MIN_CONDITIONING;
 pub use settings::{EngineChoice, Objective, PathChoice, Settings, Task};
 pub use solution::{
-    AllocateError, Allocation, Certificate, ContactForce, Engine, Fallback, Optimum, Path,
-    SolverInfo, SolverTrouble, Status,
+    AgentForces, AgentMotion, AllocateError, Allocation, Certificate, ContactForce, Engine,
+    Fallback, Optimum, Path, SolverInfo, SolverTrouble, Status,
 };
 pub use verify::{
     CERTIFICATE_TOL, CONE_TOL, EQUILIBRIUM_TOL, ForceCheck, check_certificate, check_forces,

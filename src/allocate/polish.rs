@@ -20,14 +20,19 @@
 //! 3. repeat once (the step's second-order effect on the active cones is
 //!    projected away).
 //!
+//! An agent's limit rows ([`crate::scaled::AgentRow`]) within the same
+//! threshold of their bound join the equilibrium rows in step 2: the step
+//! leaves them where they are (or brings one beyond its bound back onto
+//! it), so the correction does not push a force past a joint limit.
+//!
 //! The moves are of the order of the solver's residual, so the objective
 //! changes by as little; equilibrium then holds to rounding error, and the
 //! cones exactly.
 
-use nalgebra::{Matrix6, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, Matrix6, SMatrix, SVector};
 
 use crate::math::Real;
-use crate::scaled::{Kind, Local, ScaledContact};
+use crate::scaled::{AgentRow, Kind, Local, ScaledContact};
 
 type M4 = SMatrix<Real, 4, 4>;
 
@@ -86,12 +91,92 @@ fn mobility(c: &ScaledContact, mask: &Local, v: &Local, eta: Real) -> M4 {
     p
 }
 
+/// The agent rows within [`ACTIVE`] of their bound (or beyond it), each as
+/// its per-contact coefficients on the local variables and how far it is
+/// from its bound (`bound − value`).
+fn active_rows(
+    contacts: &[ScaledContact],
+    rows: &[AgentRow],
+    x: &[Local],
+    eta: Real,
+) -> Vec<(Vec<(usize, Local)>, Real)> {
+    rows.iter()
+        .filter_map(|row| {
+            let coefs: Vec<(usize, Local)> = row
+                .terms
+                .iter()
+                .map(|(i, d)| (*i, contacts[*i].force_coefficients(d)))
+                .collect();
+            let value: Real = coefs.iter().map(|(i, c)| c.dot(&x[*i])).sum();
+            (value > row.bound - eta).then_some((coefs, row.bound - value))
+        })
+        .collect()
+}
+
+/// The correction step with active agent rows: the least-norm `δ_i = P_i
+/// A_iᵀ λ` with `A_i` contact `i`'s grasp-matrix block stacked over its
+/// coefficients in the active rows, that removes the equilibrium residual
+/// `r`, leaves every active row where it is, and brings one beyond its
+/// bound back onto it.
+fn correct_with_rows(
+    blocks: &[crate::scaled::Columns],
+    projectors: &[M4],
+    active: &[(Vec<(usize, Local)>, Real)],
+    r: &SVector<Real, 6>,
+    x: &mut [Local],
+) {
+    let k = 6 + active.len();
+    let a_of = |i: usize| {
+        let mut a = DMatrix::<Real>::zeros(k, 4);
+        a.view_mut((0, 0), (6, 4)).copy_from(&blocks[i]);
+        for (row, (coefs, _)) in active.iter().enumerate() {
+            for (j, c) in coefs {
+                if *j == i {
+                    a.row_mut(6 + row).copy_from(&c.transpose());
+                }
+            }
+        }
+        a
+    };
+    let mut m = DMatrix::<Real>::zeros(k, k);
+    for (i, p) in projectors.iter().enumerate() {
+        let a = a_of(i);
+        m += &a * p * a.transpose();
+    }
+    let reg = 1e-14 * m.trace().max(1e-300);
+    for d in 0..k {
+        m[(d, d)] += reg;
+    }
+    let mut target = DVector::<Real>::zeros(k);
+    for d in 0..6 {
+        target[d] = -r[d];
+    }
+    // An active row stays where it is (pushing it onto its bound would move
+    // the forces by as much as the solver's distance from the bound, and
+    // the objective with them); one beyond its bound is brought back.
+    for (row, (_, gap)) in active.iter().enumerate() {
+        target[6 + row] = gap.min(0.0);
+    }
+    let Some(chol) = m.cholesky() else {
+        return;
+    };
+    let lambda = chol.solve(&target);
+    for (i, (p, v)) in projectors.iter().zip(x.iter_mut()).enumerate() {
+        let step = p * (a_of(i).transpose() * &lambda);
+        *v += Local::from_column_slice(step.as_slice());
+    }
+}
+
 /// Polishes `x` in place (see the module docs); `w` is the scaled load
 /// ([`crate::scaled::Scaling::wrench`]). What is below `snap` (relative to
 /// the force scale, 1 in scaled units, or the largest normal force if
 /// larger) is set to zero first and kept there; `snap = 0` sets nothing.
+/// The agents' `rows` that are active (within [`ACTIVE`] of their bound)
+/// are held by the correction step; the others are left alone (the step
+/// is far too small to reach them).
 pub(crate) fn polish(
     contacts: &[ScaledContact],
+    rows: &[AgentRow],
     w: &SVector<Real, 6>,
     x: &mut [Local],
     snap: Real,
@@ -127,16 +212,22 @@ pub(crate) fn polish(
             r += g * v;
             scale = scale.max(v[0]);
         }
-        if r.amax() <= 1e-15 * scale {
+        let eta = ACTIVE * scale;
+        let active = active_rows(contacts, rows, x, eta);
+        let rows_off = active.iter().map(|(_, gap)| gap.abs()).fold(0.0, Real::max);
+        if r.amax().max(rows_off) <= 1e-15 * scale {
             return;
         }
-        let eta = ACTIVE * scale;
         let projectors: Vec<M4> = contacts
             .iter()
             .zip(&masks)
             .zip(x.iter())
             .map(|((c, m), v)| mobility(c, m, v, eta))
             .collect();
+        if !active.is_empty() {
+            correct_with_rows(&blocks, &projectors, &active, &r, x);
+            continue;
+        }
         let mut m = Matrix6::<Real>::zeros();
         for (g, p) in blocks.iter().zip(&projectors) {
             m += g * p * g.transpose();

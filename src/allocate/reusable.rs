@@ -93,6 +93,9 @@ pub struct ReusableAllocator {
     screen: Option<Box<Screen>>,
     builds: u32,
     screened: u32,
+    /// For a grasp with agents' limits: the allocator of the relaxation
+    /// without them, tried first ([`dispatch::within_limits`]).
+    relaxed: Option<Box<ReusableAllocator>>,
 }
 
 impl ReusableAllocator {
@@ -106,6 +109,12 @@ impl ReusableAllocator {
         settings.validate()?;
         task.validate()?;
         let plan = dispatch::plan(&grasp, &task, &settings)?;
+        let relaxed = if grasp.has_agent_limits() {
+            let r = ReusableAllocator::new(grasp.without_agents(), task, settings)?;
+            Some(Box::new(r))
+        } else {
+            None
+        };
         Ok(ReusableAllocator {
             grasp,
             task,
@@ -115,6 +124,7 @@ impl ReusableAllocator {
             screen: None,
             builds: 0,
             screened: 0,
+            relaxed,
         })
     }
 
@@ -135,10 +145,31 @@ impl ReusableAllocator {
     }
 
     /// Allocates against `external` (N, N·m about the origin), reusing the
-    /// warm starts, solvers and support of the previous calls.
+    /// warm starts, solvers and support of the previous calls. With agents'
+    /// limits, the relaxation without them is solved first, as
+    /// [`super::allocate`] does.
     pub fn solve(&mut self, external: &Wrench) -> Result<Allocation, AllocateError> {
         dispatch::validate(external, &self.task, &self.settings)?;
         let start = Instant::now();
+        let Some(relaxed) = self.relaxed.as_mut() else {
+            return self.solve_whole(external, start);
+        };
+        let first = relaxed.solve(external)?;
+        let mut a = match dispatch::within_limits(&self.grasp, external, &self.task, first) {
+            Ok(a) => a,
+            Err(spent) => dispatch::with_cost_of(self.solve_whole(external, start)?, spent),
+        };
+        a.solver.solve_time = start.elapsed();
+        Ok(a)
+    }
+
+    /// [`ReusableAllocator::solve`] of the whole program, agents' limits
+    /// included; its time counted from `start`.
+    fn solve_whole(
+        &mut self,
+        external: &Wrench,
+        start: Instant,
+    ) -> Result<Allocation, AllocateError> {
         if let Some(mut a) = dispatch::exact(&self.grasp, external, &self.task) {
             a.solver.solve_time = start.elapsed();
             return Ok(a);
@@ -148,7 +179,10 @@ impl ReusableAllocator {
             Choice::Screw(layout) => Formulation::Screw(layout, ScrewForm::new(layout, &ctx)),
             Choice::General => Formulation::general(&ctx),
         };
-        let screening = matches!(f, Formulation::Wrench(_));
+        // Screening drops idle contacts; an agent's limits couple its
+        // contacts, so grasps with agents always solve whole.
+        let screening = matches!(f, Formulation::Wrench(_))
+            && self.grasp.agents().iter().all(|a| !a.constrains());
         let answered = self
             .screen
             .as_mut()
@@ -178,7 +212,7 @@ impl ReusableAllocator {
             // Not conclusive with what is kept: everything a fresh
             // allocation would try (robust settings, the other formulation).
             Err(spent) => {
-                let mut a = dispatch::allocate_planned(
+                let mut a = dispatch::allocate_whole(
                     &self.plan,
                     &self.grasp,
                     external,
@@ -217,6 +251,18 @@ impl ReusableAllocator {
             self.kept.solver = None;
         }
         self.screen = None;
+        self.relaxed = match (grasp.has_agent_limits(), self.relaxed.take()) {
+            (false, _) => None,
+            (true, Some(mut r)) => {
+                r.update_grasp(grasp.without_agents())?;
+                Some(r)
+            }
+            (true, None) => Some(Box::new(ReusableAllocator::new(
+                grasp.without_agents(),
+                self.task,
+                self.settings,
+            )?)),
+        };
         self.grasp = grasp;
         self.plan = plan;
         Ok(kept)

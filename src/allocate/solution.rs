@@ -5,6 +5,7 @@ use std::fmt;
 use std::time::Duration;
 
 use super::settings::Objective;
+use crate::agent::AgentLimit;
 use crate::closed_form::FrictionBasisError;
 use crate::error::InputError;
 use crate::math::{Real, Vector3};
@@ -38,6 +39,22 @@ impl ContactForce {
     };
 }
 
+/// One agent at an optimum, recomputed from the returned SI forces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentForces {
+    /// `Σ n_i` over its contacts (N).
+    pub total_normal_force: Real,
+    /// `τ = Jᵀ f_a + bias` (N·m, or N for a prismatic joint); `None`
+    /// without a joint model.
+    pub joint_torques: Option<Vec<Real>>,
+    /// `max_j |τ_j| / max_joint_torque_j`, at most 1; `None` without limits.
+    pub joint_torque_usage: Option<Real>,
+    /// The limits that hold with equality, within the check's tolerance
+    /// ([`crate::allocate::CONE_TOL`] of the force scale, times the joint's
+    /// Jacobian column norm for a joint).
+    pub active_limits: Vec<AgentLimit>,
+}
+
 /// A verified optimum.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Optimum {
@@ -48,20 +65,56 @@ pub struct Optimum {
     /// The largest absolute component of `Σ w_i + w_ext` (N or N·m, torques
     /// about the origin), recomputed from the returned forces.
     pub residual: Real,
+    /// Per agent of the grasp, in its order (empty without agents).
+    pub agents: Vec<AgentForces>,
+}
+
+/// What a certificate of infeasibility does with one agent: the velocities
+/// of its joints, and the multiplier of its total normal force.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AgentMotion {
+    /// `q̇_a` (rad/s or m/s, one per joint), in the twist's normalisation;
+    /// `None` (zero) when its joints play no part.
+    pub joint_velocities: Option<Vec<Real>>,
+    /// `ρ_a ≥ 0` (W per N: a speed), weighing its total normal force;
+    /// `None` (zero) when that limit plays no part.
+    pub total_normal_multiplier: Option<Real>,
 }
 
 /// A verified certificate that no admissible contact forces hold the object.
 ///
 /// It is a proof, not a prediction of motion: moving the object with
-/// [`Certificate::twist`], the world's wrench would put in more power than
-/// every admissible contact force can take out (Farkas' lemma, checked by
+/// [`Certificate::twist`] (and the agents' joints with their
+/// [`AgentMotion::joint_velocities`]), the world's wrench would put in
+/// more power than every admissible contact force and every agent's
+/// limits can take out (Farkas' lemma, checked by
 /// [`crate::allocate::check_certificate`]). The direction the object would
-/// actually slip is not determined by statics.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// actually slip is not determined by statics; and where an agent's limit
+/// takes part, the object need not move at all: the agent cannot make the
+/// forces.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Certificate {
     /// The twist (ω ; v(o)), normalised so that `|v(c)|² + |ω L|² = 1` at
-    /// the contacts' centroid `c` with the problem's length scale `L`.
+    /// the contacts' centroid `c` with the problem's length scale `L`
+    /// (without agent terms; with them, the same scale as those terms).
     pub twist: Twist,
+    /// Per agent of the grasp, in its order (empty: none take part).
+    pub agents: Vec<AgentMotion>,
+    /// The agents' limits the certificate leans on, as `(agent index,
+    /// limit)`: those whose term is at least 1e-6 of the load's power.
+    /// Empty when the contacts alone cannot hold the load.
+    pub blocking: Vec<(usize, AgentLimit)>,
+}
+
+impl Certificate {
+    /// A certificate of a twist alone (no agent terms).
+    pub fn of_twist(twist: Twist) -> Certificate {
+        Certificate {
+            twist,
+            agents: Vec::new(),
+            blocking: Vec::new(),
+        }
+    }
 }
 
 /// How a solve ended. Each case carries what it found, so the status

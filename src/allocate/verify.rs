@@ -8,11 +8,12 @@
 //! [`check_certificate`]. Both measure against the problem's own scales
 //! ([`crate::scaled::length_scale`], [`crate::scaled::force_scale`]).
 
-use super::solution::ContactForce;
+use super::solution::{AgentForces, AgentMotion, Certificate, ContactForce};
+use crate::agent::{Agent, AgentLimit};
 use crate::grasp::Grasp;
-use crate::math::Real;
+use crate::math::{Real, Vector3};
 use crate::scaled::{force_scale, length_scale};
-use crate::spatial::{Twist, Wrench};
+use crate::spatial::Wrench;
 
 /// The largest equilibrium residual an `optimal` answer may have, relative
 /// to the problem's force scale (forces) and force scale times length
@@ -44,6 +45,10 @@ pub struct ForceCheck {
     pub equilibrium: Real,
     /// The worst cone, bound or tangency violation over the force scale.
     pub cone: Real,
+    /// The worst agent-limit violation: a total normal force over the
+    /// force scale, a joint effort over the force scale times the joint's
+    /// Jacobian column norm (the effort a unit force along it makes).
+    pub agents: Real,
     /// The force scale (N): the problem's, or the largest contact force if
     /// larger.
     pub force_scale: Real,
@@ -54,12 +59,13 @@ pub struct ForceCheck {
 impl ForceCheck {
     /// The worst relative violation.
     pub fn worst(&self) -> Real {
-        self.equilibrium.max(self.cone)
+        self.equilibrium.max(self.cone).max(self.agents)
     }
 
-    /// Whether it passes [`EQUILIBRIUM_TOL`] and [`CONE_TOL`].
+    /// Whether it passes [`EQUILIBRIUM_TOL`] and [`CONE_TOL`] (the latter
+    /// also for the agents' limits).
     pub fn passes(&self) -> bool {
-        self.equilibrium <= EQUILIBRIUM_TOL && self.cone <= CONE_TOL
+        self.equilibrium <= EQUILIBRIUM_TOL && self.cone <= CONE_TOL && self.agents <= CONE_TOL
     }
 }
 
@@ -123,6 +129,11 @@ pub fn check_forces(
         let v = over.max(below).max(above).max(tangency) / force_scale;
         cone = cone.max(finite_or_inf(v));
     }
+    let agents = if forces.len() == grasp.len() {
+        agent_violation(grasp, forces, force_scale)
+    } else {
+        Real::INFINITY
+    };
     let equilibrium = (f_sum.amax() / force_scale).max(m_sum.amax() / (force_scale * length));
     let residual = forces
         .iter()
@@ -134,77 +145,283 @@ pub fn check_forces(
         residual: finite_or_inf(residual),
         equilibrium: finite_or_inf(equilibrium),
         cone,
+        agents,
         force_scale,
         length_scale: length,
     }
 }
 
-/// Whether `twist` proves that no admissible contact forces hold the
-/// object against `external`: the power argument (Farkas' lemma).
-///
-/// With `g_i = v(p_i)` the velocity of contact point `i` under the twist,
-/// the least power contact `i` can do per newton of normal force is
-/// `c_i = ν_i · g_i − ‖(μ'_i g_t, γ'_i ν_i · ω)‖` (`g_t` the tangential part
-/// of `g_i`, `μ' = (1 − s) μ`, `γ' = (1 − s) γ`), so over its normal-force
-/// range it does at least `n_lo c_i` (if `c_i ≥ 0`) or `n_hi c_i`.
-/// Equilibrium needs the contacts' power to be `−w_ext · T`; if
-/// `Σ_i least_i + w_ext · T > 0` that is impossible. (Usually the load does
-/// positive power along `T`; with lower force bounds the fingers' least
-/// push alone can be what no admissible force can balance.)
-///
-/// A contact with `c_i < 0` and no upper bound could do unbounded negative
-/// power; `c_i` within [`CERTIFICATE_TOL`] of the twist's speed scale
-/// below zero is taken as zero. The speed scale is the largest of
-/// `|g_i| + γ'_i |ω|` over the contacts and `|ω| L`, with `L` the
-/// problem's length scale (also for contacts that all coincide). The sum
-/// must exceed zero by [`CERTIFICATE_TOL`] of the terms' magnitudes.
-pub fn check_certificate(
+/// The forces an agent applies, in its listed order (N).
+fn stacked(agent: &Agent, forces: &[ContactForce]) -> Vec<Vector3> {
+    agent.contacts.iter().map(|&i| forces[i].force).collect()
+}
+
+/// One agent's limits measured on contact forces: per limit, how far the
+/// value is from it, `value − limit` (≤ 0 when it holds), over its scale
+/// (the force scale, times the Jacobian column norm for a joint).
+fn agent_margins(
+    agent: &Agent,
+    forces: &[ContactForce],
+    force_scale: Real,
+) -> (Real, Option<Vec<Real>>, Vec<(AgentLimit, Real)>) {
+    let total: Real = agent.contacts.iter().map(|&i| forces[i].normal_force).sum();
+    let mut margins = Vec::new();
+    if let Some(t) = agent.max_total_normal_force {
+        margins.push((AgentLimit::TotalNormalForce, (total - t) / force_scale));
+    }
+    let torques = agent
+        .joints
+        .as_ref()
+        .map(|j| j.torques(&stacked(agent, forces)));
+    let limited = agent
+        .joints
+        .as_ref()
+        .and_then(|j| j.max_torque.as_ref().map(|max| (j, max)));
+    if let (Some((joints, max)), Some(tau)) = (limited, &torques) {
+        for (q, (t, hi)) in tau.iter().zip(max).enumerate() {
+            let scale = force_scale * joints.column_norm(q);
+            let over = t.abs() - hi;
+            let rel = if scale > 0.0 {
+                over / scale
+            } else if over > 0.0 {
+                Real::INFINITY
+            } else {
+                Real::NEG_INFINITY
+            };
+            margins.push((AgentLimit::Joint(q), rel));
+        }
+    }
+    (total, torques, margins)
+}
+
+/// The worst agent-limit violation of contact forces (one per contact),
+/// relative as [`ForceCheck::agents`] says; 0 when every limit holds.
+fn agent_violation(grasp: &Grasp, forces: &[ContactForce], force_scale: Real) -> Real {
+    grasp
+        .agents()
+        .iter()
+        .flat_map(|a| agent_margins(a, forces, force_scale).2)
+        .map(|(_, m)| finite_or_inf(m.max(0.0)))
+        .fold(0.0, Real::max)
+}
+
+/// The agents' limits that contact forces (one per contact) break by more
+/// than [`CONE_TOL`], measured as [`ForceCheck::agents`]: `(agent, limit)`.
+pub(crate) fn broken_limits(
+    grasp: &Grasp,
+    forces: &[ContactForce],
+    force_scale: Real,
+) -> Vec<(usize, AgentLimit)> {
+    grasp
+        .agents()
+        .iter()
+        .enumerate()
+        .flat_map(|(a, agent)| {
+            agent_margins(agent, forces, force_scale)
+                .2
+                .into_iter()
+                .filter(|(_, m)| !(*m <= CONE_TOL))
+                .map(move |(l, _)| (a, l))
+        })
+        .collect()
+}
+
+/// Each agent's totals, joint torques, usage and active limits for contact
+/// forces (N, N·m; one per contact, in order), measured against
+/// `force_scale` (N) as [`check_forces`] measures.
+pub(crate) fn agent_forces(
+    grasp: &Grasp,
+    forces: &[ContactForce],
+    force_scale: Real,
+) -> Vec<AgentForces> {
+    grasp
+        .agents()
+        .iter()
+        .map(|agent| {
+            let (total, torques, margins) = agent_margins(agent, forces, force_scale);
+            let usage = agent
+                .joints
+                .as_ref()
+                .and_then(|j| j.max_torque.as_ref())
+                .zip(torques.as_ref())
+                .map(|(max, tau)| {
+                    tau.iter()
+                        .zip(max)
+                        .map(|(t, hi)| (t.abs() / hi).min(1.0))
+                        .fold(0.0, Real::max)
+                });
+            AgentForces {
+                total_normal_force: total,
+                joint_torques: torques,
+                joint_torque_usage: usage,
+                active_limits: margins
+                    .into_iter()
+                    .filter(|(_, m)| *m >= -CONE_TOL)
+                    .map(|(l, _)| l)
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// A term of the certificate's power balance leans on an agent's limit
+/// when it is at least this fraction of the load's power.
+const BLOCKING: Real = 1e-6;
+
+/// What [`certificate_terms`] found: the balance, its terms' size, and
+/// each agent limit's term.
+struct Balance {
+    total: Real,
+    magnitude: Real,
+    limits: Vec<(usize, AgentLimit, Real)>,
+    load: Real,
+}
+
+/// The power balance of a certificate (see [`check_certificate`]); `None`
+/// when it cannot be one (an agent term on a limit that does not exist, a
+/// negative multiplier, a contact that could take out unbounded power).
+fn certificate_terms(
     grasp: &Grasp,
     external: &Wrench,
     friction_margin: Real,
-    twist: &Twist,
-) -> bool {
+    certificate: &Certificate,
+) -> Option<Balance> {
     // Velocities and torques are taken about the centroid: the same numbers
     // as about the origin, with less cancellation for grasps far from it.
+    let twist = &certificate.twist;
     let center = grasp.centroid();
     let length = length_scale(grasp, external);
     let omega = twist.angular;
     let v_c = twist.velocity_at(&center);
-    let mut speed = omega.norm() * length;
-    let contacts: Vec<(Real, Real)> = grasp
-        .contacts()
-        .iter()
-        .map(|c| {
-            let g = v_c + omega.cross(&(c.position - center));
-            let nu = c.normal.into_inner();
-            let gn = nu.dot(&g);
-            let gt = (g - nu * gn).norm();
-            let (mu, gamma) = c.model.limits(friction_margin);
-            speed = speed.max(g.norm() + gamma * omega.norm());
-            (gn, (mu * gt).hypot(gamma * nu.dot(&omega)))
-        })
-        .collect();
-    let p_ext = external.force.dot(&v_c) + external.torque_at(&center).dot(&omega);
-    if !(speed > 0.0 && p_ext.is_finite()) {
-        return false;
+    let none = AgentMotion::default();
+    let motion = |a: usize| certificate.agents.get(a).unwrap_or(&none);
+    if certificate.agents.len() > grasp.agents().len() {
+        return None;
     }
+    let p_ext = external.force.dot(&v_c) + external.torque_at(&center).dot(&omega);
     let mut total = p_ext;
     let mut magnitude = p_ext.abs();
-    for (c, (gn, slip)) in grasp.contacts().iter().zip(contacts) {
-        let mut ci = gn - slip;
+    let mut limits = Vec::new();
+    // Per contact: the agent's joint velocity at the point, and its ρ.
+    let mut joint_velocity = vec![Vector3::zeros(); grasp.len()];
+    let mut rho = vec![0.0; grasp.len()];
+    for (a, agent) in grasp.agents().iter().enumerate() {
+        let m = motion(a);
+        if let Some(r) = m.total_normal_multiplier.filter(|r| *r != 0.0) {
+            let t = agent.max_total_normal_force?;
+            if !(r > 0.0) {
+                return None;
+            }
+            total -= r * t;
+            magnitude += r * t;
+            limits.push((a, AgentLimit::TotalNormalForce, r * t));
+            for &i in &agent.contacts {
+                rho[i] = r;
+            }
+        }
+        let Some(qdot) = &m.joint_velocities else {
+            continue;
+        };
+        let joints = agent.joints.as_ref()?;
+        if qdot.len() != joints.joints() {
+            return None;
+        }
+        for (q, &v) in qdot.iter().enumerate() {
+            if v == 0.0 {
+                continue;
+            }
+            let hi = joints.max_torque.as_ref()?[q];
+            let cost = v.abs() * hi + v * joints.bias[q];
+            total -= cost;
+            magnitude += v.abs() * hi + (v * joints.bias[q]).abs();
+            limits.push((a, AgentLimit::Joint(q), cost));
+            for (j, &i) in agent.contacts.iter().enumerate() {
+                joint_velocity[i] += joints.column(j, q) * v;
+            }
+        }
+    }
+    let mut speed = omega.norm() * length;
+    let mut least_power = Vec::with_capacity(grasp.len());
+    for (i, c) in grasp.contacts().iter().enumerate() {
+        let h = v_c + omega.cross(&(c.position - center)) - joint_velocity[i];
+        let nu = c.normal.into_inner();
+        let hn = nu.dot(&h);
+        let ht = (h - nu * hn).norm();
+        let (mu, gamma) = c.model.limits(friction_margin);
+        speed = speed.max(h.norm() + gamma * omega.norm() + rho[i]);
+        least_power.push(hn - (mu * ht).hypot(gamma * nu.dot(&omega)) + rho[i]);
+    }
+    if !(speed > 0.0 && p_ext.is_finite()) {
+        return None;
+    }
+    for (c, mut ci) in grasp.contacts().iter().zip(least_power) {
         if ci < 0.0 && ci >= -CERTIFICATE_TOL * speed {
             ci = 0.0;
         }
         let least = if ci >= 0.0 {
             c.min_normal_force * ci
         } else {
-            match c.max_normal_force {
-                Some(hi) => hi * ci,
-                None => return false,
-            }
+            c.max_normal_force? * ci
         };
         total += least;
         magnitude += least.abs();
     }
-    total > CERTIFICATE_TOL * magnitude && total.is_finite()
+    Some(Balance {
+        total,
+        magnitude,
+        limits,
+        load: p_ext,
+    })
+}
+
+/// Whether `certificate` proves that no admissible contact forces hold the
+/// object against `external`: the power argument (Farkas' lemma).
+///
+/// Move the object with the twist and each agent `a`'s joints with
+/// velocities `q̇_a`, and weigh its total normal force with `ρ_a ≥ 0`
+/// ([`AgentMotion`]). With `h_i = v(p_i) − J_ai q̇_a` the velocity of
+/// contact point `i` relative to its agent's finger tip, the least power
+/// contact `i` can take per newton of normal force is `c_i = ν_i · h_i −
+/// ‖(μ'_i h_t, γ'_i ν_i · ω)‖ + ρ_a` (`h_t` the tangential part of `h_i`,
+/// `μ' = (1 − s) μ`, `γ' = (1 − s) γ`), so over its normal-force range it
+/// does at least `n_lo c_i` (if `c_i ≥ 0`) or `n_hi c_i`. The agents'
+/// limits can take out at most `Σ_a (Σ_j |q̇_aj| max_aj + q̇_a · bias_a +
+/// ρ_a max_total_a)`. Equilibrium within every limit needs the load's power
+/// `w_ext · T` to be matched; if `w_ext · T − Σ_a (…) + Σ_i least_i > 0`
+/// that is impossible. A joint velocity on a joint without a limit, or a
+/// `ρ_a` without a total limit, makes it no certificate.
+///
+/// A contact with `c_i < 0` and no upper bound could take out unbounded
+/// power; `c_i` within [`CERTIFICATE_TOL`] of the speed scale below zero is
+/// taken as zero. The speed scale is the largest of `|h_i| + γ'_i |ω| +
+/// ρ_a` over the contacts and `|ω| L`, with `L` the problem's length scale
+/// (also for contacts that all coincide). The sum must exceed zero by
+/// [`CERTIFICATE_TOL`] of the terms' magnitudes.
+pub fn check_certificate(
+    grasp: &Grasp,
+    external: &Wrench,
+    friction_margin: Real,
+    certificate: &Certificate,
+) -> bool {
+    certificate_terms(grasp, external, friction_margin, certificate)
+        .is_some_and(|b| b.total > CERTIFICATE_TOL * b.magnitude && b.total.is_finite())
+}
+
+/// The agent limits a certificate leans on: those whose term in its power
+/// balance is at least [`BLOCKING`] of the load's power (see
+/// [`Certificate::blocking`]).
+pub(crate) fn blocking_limits(
+    grasp: &Grasp,
+    external: &Wrench,
+    friction_margin: Real,
+    certificate: &Certificate,
+) -> Vec<(usize, AgentLimit)> {
+    certificate_terms(grasp, external, friction_margin, certificate).map_or_else(Vec::new, |b| {
+        let floor = BLOCKING * b.load.abs().max(b.magnitude * CERTIFICATE_TOL);
+        b.limits
+            .into_iter()
+            .filter(|(_, _, term)| term.abs() >= floor)
+            .map(|(a, l, _)| (a, l))
+            .collect()
+    })
 }

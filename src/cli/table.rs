@@ -1,6 +1,6 @@
 //! Readable text for people: the solution table and number formatting.
 
-use screwgrasp::allocate::{Allocation, Engine, Objective, Status};
+use screwgrasp::allocate::{Allocation, Certificate, Engine, Objective, Optimum, Status};
 use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{Real, Vector3};
 
@@ -55,6 +55,10 @@ fn objective_note(problem: &Problem, objective: Objective) -> Option<String> {
     let margin = problem.task.friction_margin;
     match (objective, margin > 0.0) {
         (Objective::MinForceNorm, _) => None,
+        (_, false) if !problem.grasp.agents().is_empty() => Some(
+            "the least squeeze that holds within the agents' limits: loaded contacts use all their friction unless a limit asks for more squeeze; friction_margin adds a safety factor"
+                .to_string(),
+        ),
         (_, false) => Some(
             "the least squeeze that holds: loaded contacts use all their friction, idle ones none; friction_margin adds a safety factor"
                 .to_string(),
@@ -115,6 +119,7 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
             }
             let total: Real = optimum.contacts.iter().map(|c| c.normal_force).sum();
             lines.push(format!("  {:>7}  {:>12}", "total", num(total)));
+            agents(&mut lines, problem, optimum);
         }
         Status::Infeasible(certificate) => {
             let t = certificate.twist;
@@ -123,10 +128,13 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                 "  no admissible contact forces hold the object. Proof: along this twist the load"
                     .to_string(),
             );
-            lines.push(
+            lines.push(if problem.grasp.agents().is_empty() {
                 "  puts in more power than every admissible contact force can take out (a"
-                    .to_string(),
-            );
+                    .to_string()
+            } else {
+                "  puts in more power than the contacts and the agents' limits can take out (a"
+                    .to_string()
+            });
             lines.push(
                 "  certificate of infeasibility, not a prediction of how the object moves)"
                     .to_string(),
@@ -136,6 +144,7 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                 vec3(&t.angular)
             ));
             lines.push(format!("    velocity at origin  {} m/s", vec3(&t.linear)));
+            blocking(&mut lines, problem, certificate);
         }
         Status::SolverFailure(t) => {
             lines.push(format!("  trouble    {t}"));
@@ -186,9 +195,21 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                     })
                     .map(|(i, (_, n))| format!("contact {i} ({} N)", num(n)))
                     .collect();
-                if slips.is_empty() && limits.is_empty() {
+                let broken: Vec<String> = an
+                    .broken_limits
+                    .iter()
+                    .flatten()
+                    .map(|l| format!("{} {}", l.agent, l.limit))
+                    .collect();
+                if slips.is_empty() && limits.is_empty() && broken.is_empty() {
                     lines
                         .push("    it holds without slipping, within the force limits".to_string());
+                }
+                if !broken.is_empty() {
+                    lines.push(format!(
+                        "    it breaks the agents' limits: {}",
+                        broken.join(", ")
+                    ));
                 }
                 if !slips.is_empty() {
                     lines.push(format!("    it would slip at {}", slips.join(", ")));
@@ -218,4 +239,69 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
         seconds(s.solver.solve_time_s)
     ));
     lines
+}
+
+/// Numbers as `(a, b, …)`.
+fn list(v: &[Real]) -> String {
+    let items: Vec<String> = v.iter().map(|x| num(*x)).collect();
+    format!("({})", items.join(", "))
+}
+
+/// The agents' table of an optimum: totals, joint torques, usage, active limits.
+fn agents(lines: &mut Vec<String>, problem: &Problem, optimum: &Optimum) {
+    if optimum.agents.is_empty() {
+        return;
+    }
+    lines.push(String::new());
+    lines.push(format!(
+        "  {:<16}  {:>12}  {:<28}  {:<17}  active limits",
+        "agent", "normal [N]", "joint torques [N·m]", "torque used"
+    ));
+    for (agent, f) in problem.grasp.agents().iter().zip(&optimum.agents) {
+        let active: Vec<String> = f.active_limits.iter().map(|l| l.name()).collect();
+        lines.push(format!(
+            "  {:<16}  {:>12}  {:<28}  {:<17}  {}",
+            agent.name,
+            num(f.total_normal_force),
+            f.joint_torques.as_deref().map_or("–".to_string(), list),
+            f.joint_torque_usage.map_or("–".to_string(), bar),
+            if active.is_empty() {
+                "none".to_string()
+            } else {
+                active.join(", ")
+            }
+        ));
+    }
+}
+
+/// What an infeasibility certificate says about the agents: the limits it
+/// leans on, and the joint velocities it moves them with.
+fn blocking(lines: &mut Vec<String>, problem: &Problem, certificate: &Certificate) {
+    if certificate.blocking.is_empty() {
+        return;
+    }
+    let agents = problem.grasp.agents();
+    let names: Vec<String> = certificate
+        .blocking
+        .iter()
+        .map(|(a, l)| format!("{} {}", agents[*a].name, l.name()))
+        .collect();
+    lines.push(
+        "  the agents' limits take part (the object need not move: the agents cannot make"
+            .to_string(),
+    );
+    lines.push(format!(
+        "  the forces that would hold it); blocked by: {}",
+        names.join(", ")
+    ));
+    for (a, (agent, m)) in agents.iter().zip(&certificate.agents).enumerate() {
+        let named = certificate.blocking.iter().any(|(b, _)| *b == a);
+        if let (true, Some(q)) = (named, &m.joint_velocities) {
+            lines.push(format!(
+                "    {:<18}  joint velocities {} rad/s",
+                agent.name,
+                list(q)
+            ));
+        }
+    }
 }

@@ -24,6 +24,7 @@ use std::path::Path as FsPath;
 use serde_json::{Map, Value};
 
 use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
+use crate::agent::{Agent, JointModel};
 use crate::allocate::{Objective, Task};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
@@ -41,6 +42,15 @@ const PROBLEM_FIELDS: &[&str] = &[
     "objective",
     "friction_margin",
     "object",
+    "agents",
+];
+const AGENT_FIELDS: &[&str] = &[
+    "name",
+    "contacts",
+    "max_total_normal_force",
+    "contact_jacobian",
+    "max_joint_torque",
+    "joint_torque_bias",
 ];
 const CONTACT_FIELDS: &[&str] = &[
     "position",
@@ -283,6 +293,103 @@ fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
     ok.then_some(c)
 }
 
+/// An array of numbers of any length.
+fn number_list(walk: &mut Walk, v: &Value, path: &str) -> Option<Vec<Real>> {
+    match v.as_array() {
+        Some(items) => walk.numbers(v, path, items.len()),
+        None => walk.wrong_type(v, path, "an array of numbers"),
+    }
+}
+
+/// One agent; its indices, shape and limits are checked against the grasp
+/// by [`Grasp::with_agents`].
+fn agent(walk: &mut Walk, v: &Value, path: &str) -> Option<Agent> {
+    let map = walk.object(v, path, "an agent object", AGENT_FIELDS)?;
+    let at = |name: &str| join_path(path, name);
+    let name = match walk.required(map.get("name"), &at("name"))? {
+        Value::String(s) => Some(s.clone()),
+        other => walk.wrong_type(other, &at("name"), "a string"),
+    };
+    let contacts = match walk.required(map.get("contacts"), &at("contacts")) {
+        Some(Value::Array(items)) => {
+            let read: Vec<Option<usize>> = items
+                .iter()
+                .enumerate()
+                .map(|(j, item)| match item.as_u64() {
+                    Some(i) => Some(usize::try_from(i).unwrap_or(usize::MAX)),
+                    None => walk.wrong_type(
+                        item,
+                        &format!("{}[{j}]", at("contacts")),
+                        "a contact index (an integer >= 0)",
+                    ),
+                })
+                .collect();
+            read.into_iter().collect::<Option<Vec<_>>>()
+        }
+        Some(other) => walk.wrong_type(other, &at("contacts"), "an array of contact indices"),
+        None => None,
+    };
+    let total = walk.opt_number(
+        map.get("max_total_normal_force"),
+        &at("max_total_normal_force"),
+    );
+    let jac_path = at("contact_jacobian");
+    let jacobian = match map.get("contact_jacobian") {
+        None => Some(None),
+        Some(Value::Array(rows)) => {
+            let read: Vec<Option<Vec<Real>>> = rows
+                .iter()
+                .enumerate()
+                .map(|(r, row)| number_list(walk, row, &format!("{jac_path}[{r}]")))
+                .collect();
+            read.into_iter()
+                .collect::<Option<Vec<_>>>()
+                .and_then(|rows| walk.take(path, JointModel::new(&rows)))
+                .map(Some)
+        }
+        Some(other) => walk.wrong_type(other, &jac_path, "an array of rows of numbers"),
+    };
+    let list = |walk: &mut Walk, name: &str| match map.get(name) {
+        None => Some(None),
+        Some(v) => number_list(walk, v, &at(name)).map(Some),
+    };
+    let max = list(walk, "max_joint_torque");
+    let bias = list(walk, "joint_torque_bias");
+    let (name, contacts, total, jacobian, max, bias) =
+        (name?, contacts?, total?, jacobian?, max?, bias?);
+    let joints = match jacobian {
+        Some(mut j) => {
+            if let Some(b) = bias {
+                j = j.with_bias(b);
+            }
+            if let Some(m) = max {
+                j = j.with_max_torque(m);
+            }
+            Some(j)
+        }
+        None => {
+            for (field, given) in [
+                ("max_joint_torque", max.is_some()),
+                ("joint_torque_bias", bias.is_some()),
+            ] {
+                if given {
+                    walk.fail::<()>(
+                        &at(field),
+                        InputErrorKind::Needs {
+                            other: "contact_jacobian",
+                        },
+                    );
+                }
+            }
+            None
+        }
+    };
+    let mut a = Agent::new(name, contacts);
+    a.max_total_normal_force = total;
+    a.joints = joints;
+    Some(a)
+}
+
 fn wrench(walk: &mut Walk, v: &Value, path: &str) -> Option<Wrench> {
     let map = walk.object(v, path, "a wrench object", WRENCH_FIELDS)?;
     let force = walk.required_vec3(map.get("force"), &join_path(path, "force"));
@@ -419,6 +526,23 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
         Some(v) => walk.wrong_type(v, "contacts", "an array of contacts"),
     };
     let grasp = contacts.and_then(|cs| walk.take("", Grasp::new(cs)));
+    let agents = match map.get("agents") {
+        None => Some(Vec::new()),
+        Some(Value::Array(items)) => {
+            let read: Vec<Option<Agent>> = items
+                .iter()
+                .enumerate()
+                .map(|(a, v)| agent(&mut walk, v, &format!("agents[{a}]")))
+                .collect();
+            read.into_iter().collect::<Option<Vec<_>>>()
+        }
+        Some(v) => walk.wrong_type(v, "agents", "an array of agents"),
+    };
+    let grasp = match (grasp, agents) {
+        (Some(g), Some(agents)) if agents.is_empty() => Some(g),
+        (Some(g), Some(agents)) => walk.take("", g.with_agents(agents)),
+        _ => None,
+    };
     let external = match map.get("external_wrench") {
         None => walk.fail("external_wrench", InputErrorKind::Missing),
         Some(v) => wrench(&mut walk, v, "external_wrench"),

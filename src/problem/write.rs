@@ -7,9 +7,11 @@ use std::fmt;
 use serde::Serialize;
 
 use super::types::{FORMAT_VERSION, Problem};
+use crate::agent::AgentLimit;
 use crate::allocate::{Allocation, AnalyticComparison, Status, compare_with_analytic};
 use crate::closed_form::AnalyticError;
 use crate::contact::ContactModel;
+use crate::grasp::Grasp;
 use crate::math::{Real, Rotation3, Vector3};
 use crate::shape::Shape;
 
@@ -52,12 +54,49 @@ pub struct SolverOut {
 /// A twist in the solution: angular velocity (rad/s) and the velocity of
 /// the body point at the frame origin (m/s), normalised as
 /// [`crate::allocate::Certificate::twist`]. A certificate, not a motion.
+/// With agents in the problem it also has, per agent, the certificate's
+/// joint velocities and total-force multiplier (null: zero), and the agent
+/// limits it leans on.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TwistOut {
     /// ω.
     pub angular: [Real; 3],
     /// v(o).
     pub linear: [Real; 3],
+    /// Per agent: `q̇_a` (m numbers) or null.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_velocities: Option<Vec<Option<Vec<Real>>>>,
+    /// Per agent: `ρ_a ≥ 0` or null.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_normal_multipliers: Option<Vec<Option<Real>>>,
+    /// The agent limits the certificate leans on: `{"agent": name,
+    /// "limit": "joint[1]"}`; empty when the contacts alone cannot hold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blocking_limits: Option<Vec<LimitOut>>,
+}
+
+/// One agent limit named in a solution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LimitOut {
+    /// The agent's name.
+    pub agent: String,
+    /// `max_total_normal_force` or `joint[j]`.
+    pub limit: String,
+}
+
+/// One agent of an optimal solution.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AgentOut {
+    /// The agent's name.
+    pub name: String,
+    /// `Σ n_i` over its contacts (N).
+    pub total_normal_force: Real,
+    /// `τ = Jᵀ f_a + bias` (N·m or N); null without a Jacobian.
+    pub joint_torques: Option<Vec<Real>>,
+    /// `max_j |τ_j| / max_j`; null without limits.
+    pub joint_torque_usage: Option<Real>,
+    /// The limits that hold with equality: `max_total_normal_force`, `joint[j]`.
+    pub active_limits: Vec<String>,
 }
 
 /// The `analytic` object (three contacts).
@@ -77,6 +116,14 @@ pub struct AnalyticOut {
     pub normal_sum: Option<Real>,
     /// Largest §5-vs-optimiser tangential difference (N); null without optimum.
     pub optimum_check: Option<Real>,
+    /// Per agent: the analytic allocation's joint torques (N·m), null
+    /// without a Jacobian; absent without agents.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint_torques: Option<Vec<Option<Vec<Real>>>>,
+    /// The agent limits the analytic allocation breaks (`{"agent",
+    /// "limit"}`); absent without agents.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub broken_limits: Option<Vec<LimitOut>>,
 }
 
 /// A solution, exactly as the format's solution table lists it, plus
@@ -101,6 +148,9 @@ pub struct SolutionOut {
     pub solver: SolverOut,
     /// The verified certificate of infeasibility, when infeasible.
     pub escape_twist: Option<TwistOut>,
+    /// Per agent (optimal only; else empty); absent without agents.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agents: Option<Vec<AgentOut>>,
     /// For exactly three contacts.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub analytic: Option<AnalyticOut>,
@@ -110,10 +160,24 @@ fn arr(v: &Vector3) -> [Real; 3] {
     [v.x, v.y, v.z]
 }
 
+/// Agent limits by name.
+fn limits_out(grasp: &Grasp, limits: &[(usize, AgentLimit)]) -> Vec<LimitOut> {
+    limits
+        .iter()
+        .map(|(a, l)| LimitOut {
+            agent: grasp.agents()[*a].name.clone(),
+            limit: l.name(),
+        })
+        .collect()
+}
+
 impl AnalyticOut {
-    fn from(result: Result<AnalyticComparison, AnalyticError>) -> AnalyticOut {
+    fn from(result: Result<AnalyticComparison, AnalyticError>, grasp: &Grasp) -> AnalyticOut {
+        let agents = !grasp.agents().is_empty();
         match result {
             Ok(c) => AnalyticOut {
+                joint_torques: agents.then(|| c.joint_torques.clone()),
+                broken_limits: agents.then(|| limits_out(grasp, &c.broken_limits)),
                 status: "ok",
                 dual_multipliers: Some(
                     c.analytic
@@ -136,6 +200,8 @@ impl AnalyticOut {
                 friction_usage: None,
                 normal_sum: None,
                 optimum_check: None,
+                joint_torques: None,
+                broken_limits: None,
             },
         }
     }
@@ -145,6 +211,7 @@ impl SolutionOut {
     /// The solution of `problem` given its allocation.
     pub fn new(problem: &Problem, a: &Allocation) -> SolutionOut {
         let optimum = a.optimum();
+        let agents = !problem.grasp.agents().is_empty();
         SolutionOut {
             name: problem.name.clone(),
             status: a.status.name(),
@@ -174,9 +241,38 @@ impl SolutionOut {
                     _ => None,
                 },
             },
-            escape_twist: a.certificate().map(|c| TwistOut {
-                angular: arr(&c.twist.angular),
-                linear: arr(&c.twist.linear),
+            escape_twist: a.certificate().map(|c| {
+                let motions = || (0..problem.grasp.agents().len()).map(|k| c.agents.get(k));
+                TwistOut {
+                    angular: arr(&c.twist.angular),
+                    linear: arr(&c.twist.linear),
+                    joint_velocities: agents.then(|| {
+                        motions()
+                            .map(|m| m.and_then(|m| m.joint_velocities.clone()))
+                            .collect()
+                    }),
+                    total_normal_multipliers: agents.then(|| {
+                        motions()
+                            .map(|m| m.and_then(|m| m.total_normal_multiplier))
+                            .collect()
+                    }),
+                    blocking_limits: agents.then(|| limits_out(&problem.grasp, &c.blocking)),
+                }
+            }),
+            agents: agents.then(|| {
+                optimum.map_or_else(Vec::new, |o| {
+                    o.agents
+                        .iter()
+                        .zip(problem.grasp.agents())
+                        .map(|(f, agent)| AgentOut {
+                            name: agent.name.clone(),
+                            total_normal_force: f.total_normal_force,
+                            joint_torques: f.joint_torques.clone(),
+                            joint_torque_usage: f.joint_torque_usage,
+                            active_limits: f.active_limits.iter().map(AgentLimit::name).collect(),
+                        })
+                        .collect()
+                })
             }),
             analytic: compare_with_analytic(
                 &problem.grasp,
@@ -184,7 +280,7 @@ impl SolutionOut {
                 problem.task.friction_margin,
                 a,
             )
-            .map(AnalyticOut::from),
+            .map(|r| AnalyticOut::from(r, &problem.grasp)),
         }
     }
 }
@@ -247,6 +343,20 @@ enum ObjectFileOut {
 }
 
 #[derive(Serialize)]
+struct AgentFileOut {
+    name: String,
+    contacts: Vec<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_total_normal_force: Option<Real>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    contact_jacobian: Option<Vec<Vec<Real>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_joint_torque: Option<Vec<Real>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    joint_torque_bias: Option<Vec<Real>>,
+}
+
+#[derive(Serialize)]
 struct ProblemFileOut {
     format: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -257,6 +367,8 @@ struct ProblemFileOut {
     friction_margin: Real,
     #[serde(skip_serializing_if = "Option::is_none")]
     object: Option<ObjectFileOut>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    agents: Vec<AgentFileOut>,
 }
 
 fn rows(r: &Rotation3) -> [[Real; 3]; 3] {
@@ -327,6 +439,29 @@ impl Problem {
                 half_height: *half_height,
             },
         });
+        let agents = self
+            .grasp
+            .agents()
+            .iter()
+            .map(|a| {
+                let j = a.joints.as_ref();
+                AgentFileOut {
+                    name: a.name.clone(),
+                    contacts: a.contacts.clone(),
+                    max_total_normal_force: a.max_total_normal_force,
+                    contact_jacobian: j.map(|j| {
+                        j.jacobian
+                            .row_iter()
+                            .map(|r| r.iter().copied().collect())
+                            .collect()
+                    }),
+                    max_joint_torque: j.and_then(|j| j.max_torque.clone()),
+                    joint_torque_bias: j
+                        .filter(|j| j.bias.iter().any(|b| *b != 0.0))
+                        .map(|j| j.bias.clone()),
+                }
+            })
+            .collect();
         let out = ProblemFileOut {
             format: FORMAT_VERSION,
             name: self.name.clone(),
@@ -338,6 +473,7 @@ impl Problem {
             objective: self.task.objective.name(),
             friction_margin: self.task.friction_margin,
             object,
+            agents,
         };
         serde_json::to_value(out).unwrap_or(serde_json::Value::Null)
     }

@@ -2,8 +2,10 @@
 //!
 //! Written apart from the library's own `verify.rs`, from nothing but the
 //! problem's data and the returned SI forces: equilibrium, every cone and
-//! bound, the reported fields (force, usage, objective, residual), and for
-//! an infeasible answer the power argument on its escape twist.
+//! bound, the agents' joint and total limits, the reported fields (force,
+//! usage, objective, residual, the agents' totals, torques and active
+//! limits), and for an infeasible answer the power argument on its escape
+//! twist, with the agents' joint velocities and multipliers.
 //!
 //! Scales (the README's promise): the length scale `L` is the contacts'
 //! spread about their centroid, or where they coincide the larger of the
@@ -12,9 +14,12 @@
 //! lower bounds and the returned contact forces. Forces are judged against
 //! `F`, torques against `F L`.
 #![allow(dead_code)]
+// Matrix entries read best as index loops.
+#![allow(clippy::needless_range_loop)]
 
 use screwgrasp::{
-    Allocation, ContactModel, Grasp, Objective, Real, Status, Task, Twist, Vector3, Wrench,
+    AgentMotion, Allocation, Certificate, ContactModel, Grasp, Objective, Real, Status, Task,
+    Twist, Vector3, Wrench,
 };
 
 /// The problem's own length scale `L` (m), as the module docs define it.
@@ -72,6 +77,12 @@ pub struct Measured {
     /// The reported objective value against the one recomputed from the
     /// forces, relative.
     pub objective: Real,
+    /// The worst agent-limit violation: a total over `F`, a joint effort
+    /// over `F` times the norm of its Jacobian column.
+    pub agents: Real,
+    /// The worst disagreement of the reported agent fields (totals, joint
+    /// torques, usage, active limits) with the recomputed ones, relative.
+    pub agent_report: Real,
     /// `F` (N).
     pub force_scale: Real,
     /// `L` (m).
@@ -111,6 +122,8 @@ pub fn measure(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) -> Measur
             bound: v,
             consistency: v,
             objective: v,
+            agents: v,
+            agent_report: v,
             force_scale: 0.0,
             length_scale: l,
         };
@@ -173,15 +186,99 @@ pub fn measure(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) -> Measur
     } else {
         f
     };
+    let (agents, agent_report) = measure_agents(grasp, opt, f);
     Measured {
         equilibrium,
         cone: cone / f,
         bound: bound / f,
         consistency: consistency / f,
         objective: (value - opt.objective_value).abs() / unit,
+        agents,
+        agent_report,
         force_scale: f,
         length_scale: l,
     }
+}
+
+/// Agent `a`'s joint efforts `τ = Jᵀ f_a + bias`, written out entry by
+/// entry from the Jacobian's rows.
+pub fn joint_torques(grasp: &Grasp, a: usize, forces: &[Vector3]) -> Option<Vec<Real>> {
+    let agent = &grasp.agents()[a];
+    let joints = agent.joints.as_ref()?;
+    let m = joints.jacobian.ncols();
+    let mut tau = joints.bias.clone();
+    for (j, &i) in agent.contacts.iter().enumerate() {
+        for r in 0..3 {
+            for q in 0..m {
+                tau[q] += joints.jacobian[(3 * j + r, q)] * forces[i][r];
+            }
+        }
+    }
+    Some(tau)
+}
+
+/// The norm of joint `q`'s Jacobian column of agent `a` (m).
+fn column_norm(grasp: &Grasp, a: usize, q: usize) -> Real {
+    let j = &grasp.agents()[a].joints.as_ref().unwrap().jacobian;
+    (0..j.nrows())
+        .map(|r| j[(r, q)] * j[(r, q)])
+        .sum::<Real>()
+        .sqrt()
+}
+
+/// `(worst violation, worst report disagreement)` of an optimum's agents.
+fn measure_agents(grasp: &Grasp, opt: &screwgrasp::Optimum, f: Real) -> (Real, Real) {
+    assert_eq!(
+        opt.agents.len(),
+        grasp.agents().len(),
+        "one entry per agent"
+    );
+    let forces: Vec<Vector3> = opt.contacts.iter().map(|x| x.force).collect();
+    let (mut worst, mut report) = (0.0f64, 0.0f64);
+    for (a, (agent, out)) in grasp.agents().iter().zip(&opt.agents).enumerate() {
+        let total: Real = agent
+            .contacts
+            .iter()
+            .map(|&i| opt.contacts[i].normal_force)
+            .sum();
+        report = report.max((total - out.total_normal_force).abs() / f);
+        let mut active = Vec::new();
+        if let Some(t) = agent.max_total_normal_force {
+            worst = worst.max((total - t) / f);
+            if total >= t - 1e-9 * f {
+                active.push(screwgrasp::AgentLimit::TotalNormalForce);
+            }
+        }
+        let tau = joint_torques(grasp, a, &forces);
+        match (&tau, &out.joint_torques) {
+            (Some(t), Some(o)) => {
+                for (q, (x, y)) in t.iter().zip(o).enumerate() {
+                    let scale = f * column_norm(grasp, a, q).max(1e-300);
+                    report = report.max((x - y).abs() / scale);
+                }
+            }
+            (None, None) => {}
+            _ => report = Real::INFINITY,
+        }
+        let max = agent.joints.as_ref().and_then(|j| j.max_torque.clone());
+        if let (Some(t), Some(max)) = (&tau, &max) {
+            let mut usage: Real = 0.0;
+            for (q, (x, hi)) in t.iter().zip(max).enumerate() {
+                let scale = f * column_norm(grasp, a, q);
+                worst = worst.max((x.abs() - hi) / scale);
+                usage = usage.max((x.abs() / hi).min(1.0));
+                if x.abs() >= hi - 1e-9 * scale {
+                    active.push(screwgrasp::AgentLimit::Joint(q));
+                }
+            }
+            report = report.max((usage - out.joint_torque_usage.unwrap_or(Real::NAN)).abs());
+        }
+        // The active limits reported are exactly those at equality (1e-9).
+        if active != out.active_limits {
+            report = Real::INFINITY;
+        }
+    }
+    (worst.max(0.0), report)
 }
 
 /// Asserts an optimal allocation passes the independent check at `tol`
@@ -200,8 +297,10 @@ pub fn assert_verified(
         m.equilibrium <= tol
             && m.cone <= tol
             && m.bound <= tol
+            && m.agents <= tol
             && m.consistency <= 1e-12
-            && m.objective <= 1e-12,
+            && m.objective <= 1e-12
+            && m.agent_report <= 1e-12,
         "{what}: {m:?} (tolerance {tol:e})"
     );
 }
@@ -212,22 +311,84 @@ pub fn assert_verified(
 /// the contacts below zero and count as zero; the total must exceed zero
 /// by 1e-9 of its terms.
 pub fn certificate_holds(grasp: &Grasp, w: &Wrench, margin: Real, twist: &Twist) -> bool {
+    escape_holds(grasp, w, margin, twist, &[])
+}
+
+/// [`certificate_holds`] for a whole certificate, agents' terms included.
+pub fn certificate_verified(grasp: &Grasp, w: &Wrench, margin: Real, c: &Certificate) -> bool {
+    escape_holds(grasp, w, margin, &c.twist, &c.agents)
+}
+
+/// The power argument with the agents: each agent's joints move with
+/// `q̇_a`, so its contact points' velocities relative to the finger are
+/// `v(p) − J q̇`; its limits can absorb `Σ |q̇_j| max_j + q̇ · bias + ρ T`;
+/// `ρ_a` adds to each of its contacts' least power per newton.
+fn escape_holds(
+    grasp: &Grasp,
+    w: &Wrench,
+    margin: Real,
+    twist: &Twist,
+    motions: &[AgentMotion],
+) -> bool {
     let omega = twist.angular;
     let v_origin = twist.linear;
     let p_ext = w.force.dot(&v_origin) + w.torque.dot(&omega);
     let mut total = p_ext;
     let mut size = p_ext.abs();
+    let mut relative = vec![Vector3::zeros(); grasp.len()];
+    let mut rho = vec![0.0; grasp.len()];
+    for (a, m) in motions.iter().enumerate() {
+        let Some(agent) = grasp.agents().get(a) else {
+            return false;
+        };
+        if let Some(r) = m.total_normal_multiplier {
+            if r < 0.0 {
+                return false;
+            }
+            if r > 0.0 {
+                let Some(t) = agent.max_total_normal_force else {
+                    return false;
+                };
+                total -= r * t;
+                size += r * t;
+                for &i in &agent.contacts {
+                    rho[i] = r;
+                }
+            }
+        }
+        if let Some(qdot) = &m.joint_velocities {
+            let Some(joints) = &agent.joints else {
+                return false;
+            };
+            for (q, v) in qdot.iter().enumerate() {
+                if *v == 0.0 {
+                    continue;
+                }
+                let Some(max) = &joints.max_torque else {
+                    return false;
+                };
+                total -= v.abs() * max[q] + v * joints.bias[q];
+                size += v.abs() * max[q] + (v * joints.bias[q]).abs();
+                for (j, &i) in agent.contacts.iter().enumerate() {
+                    for r in 0..3 {
+                        relative[i][r] += joints.jacobian[(3 * j + r, q)] * v;
+                    }
+                }
+            }
+        }
+    }
     let l = length_scale(grasp, w);
     let mut speed: Real = omega.norm() * l;
     let mut per_contact = Vec::new();
-    for c in grasp.contacts() {
-        let g = v_origin + omega.cross(&c.position); // the contact point's velocity
+    for (i, c) in grasp.contacts().iter().enumerate() {
+        // The contact point's velocity, relative to its finger's tip.
+        let g = v_origin + omega.cross(&c.position) - relative[i];
         let nu = c.normal.into_inner();
         let gn = g.dot(&nu);
         let gt = (g - nu * gn).norm();
         let (mu, gamma) = limits(&c.model, margin);
-        let least = gn - (mu * gt).hypot(gamma * omega.dot(&nu));
-        speed = speed.max(g.norm() + gamma * omega.norm());
+        let least = gn - (mu * gt).hypot(gamma * omega.dot(&nu)) + rho[i];
+        speed = speed.max(g.norm() + gamma * omega.norm() + rho[i]);
         per_contact.push((least, c.min_normal_force, c.max_normal_force));
     }
     for (least, lo, hi) in per_contact {
@@ -264,9 +425,8 @@ pub fn assert_answer(
     match &a.status {
         Status::Optimal(_) => assert_verified(grasp, w, task, a, 1e-9, what),
         Status::Infeasible(c) => assert!(
-            certificate_holds(grasp, w, task.friction_margin, &c.twist),
-            "{what}: the escape twist is no certificate: {:?}",
-            c.twist
+            certificate_verified(grasp, w, task.friction_margin, c),
+            "{what}: the escape twist is no certificate: {c:?}"
         ),
         Status::SolverFailure(t) => assert!(failure_ok, "{what}: solver failure: {t}"),
     }

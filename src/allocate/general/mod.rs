@@ -3,4 +3,5 @@
 //! the fallback when wrench space does not conclude).
 
 pub(crate) mod contact_space;
+pub(crate) mod groups;
 pub(crate) mod wrench_space;

@@ -18,10 +18,15 @@
 //!      Σ ρ_i = 1                                       (min_max_normal only)
 //! ```
 //!
+//! An agent's limit rows `Σ_i ĉ_i · x_i ≤ u` (`crate::scaled::AgentRow`)
+//! add a multiplier `μ ≥ 0` each: `+ μ ĉ_i` inside each of its contacts'
+//! cone constraints and `− u μ` in the objective.
+//!
 //! In the block form of `program.rs`: `λ` are the six globals, each
 //! contact a block whose locals are its multipliers, whose rows are its
 //! cone (then one nonnegative row per multiplier), and `Σ ρ = 1` the one
-//! coupling equality. The contact forces are the cone rows' duals; when
+//! coupling equality; an agent with limits is one block of all its
+//! contacts' cones and multipliers ([`super::groups`]). The contact forces are the cone rows' duals; when
 //! the primal is infeasible the dual is unbounded, and the unbounded
 //! direction's `λ` is the escape twist. Measured against the primal form
 //! on the same problems: 13 to 18 % faster at every size from 3 to 64
@@ -29,6 +34,7 @@
 
 use crate::allocate::clarabel::Outcome;
 use crate::allocate::conclude::{self, Context};
+use crate::allocate::general::groups::Groups;
 use crate::allocate::program::{Cone, Point, Program};
 use crate::allocate::settings::Objective;
 use crate::allocate::solution::{SolverTrouble, Status};
@@ -39,6 +45,12 @@ use crate::scaled::{Kind, Local};
 #[derive(Clone, Debug)]
 pub(crate) struct WrenchSpace {
     pub program: Program,
+    /// Which block each contact is in.
+    groups: Groups,
+    /// Per contact: its first cone row within its block.
+    offsets: Vec<usize>,
+    /// Per agent row: its block and the local that is its multiplier.
+    row_locals: Vec<(usize, usize)>,
 }
 
 /// The cone over a contact's own variables: second-order, or `n ≥ 0`.
@@ -50,6 +62,11 @@ pub(crate) fn contact_cone(kind: Kind) -> Cone {
 }
 
 impl WrenchSpace {
+    /// The program: one block per contact, or per agent with limits (its
+    /// contacts' cones, then its multipliers' nonnegative rows; an agent
+    /// row `Σ d_i · f_i ≤ u` adds a multiplier `μ ≥ 0` with `+μ ĉ_i` in
+    /// each of its contacts' cone rows, `ĉ_i` the row's coefficients on the
+    /// contact's variables, and `−u μ` to the dual objective).
     pub(crate) fn new(ctx: &Context<'_>) -> WrenchSpace {
         let minmax = ctx.task.objective == Objective::MinMaxNormal;
         let c = if minmax { 0.0 } else { 1.0 };
@@ -62,45 +79,79 @@ impl WrenchSpace {
         if minmax {
             p.e_rhs[0] = 1.0;
         }
-        for sc in &ctx.contacts {
-            let d = sc.kind.vars();
-            // Locals: α (lower bound), β (upper bound), ρ (min-max), as present.
-            let alpha = (sc.lo > 0.0).then_some(0);
-            let beta = sc.hi.map(|_| usize::from(alpha.is_some()));
-            let rho = minmax.then_some(usize::from(alpha.is_some()) + usize::from(beta.is_some()));
-            let locals = usize::from(alpha.is_some())
-                + usize::from(beta.is_some())
-                + usize::from(rho.is_some());
-            let mut cones = vec![contact_cone(sc.kind)];
+        let groups = Groups::of(ctx);
+        let mut offsets = vec![0; ctx.contacts.len()];
+        let mut row_locals = vec![(0, 0); ctx.rows.len()];
+        for (k, group) in groups.groups.iter().enumerate() {
+            // Locals: per contact α (lower bound), β (upper bound), ρ
+            // (min-max), as present; then one per agent row.
+            let mut cones = Vec::with_capacity(group.contacts.len() + 1);
+            let mut locals = 0;
+            let mut rows = 0;
+            let mut own = Vec::with_capacity(group.contacts.len());
+            for &i in &group.contacts {
+                let sc = &ctx.contacts[i];
+                offsets[i] = rows;
+                rows += sc.kind.vars();
+                cones.push(contact_cone(sc.kind));
+                let alpha = (sc.lo > 0.0).then(|| post(&mut locals));
+                let beta = sc.hi.map(|_| post(&mut locals));
+                let rho = minmax.then(|| post(&mut locals));
+                own.push((alpha, beta, rho));
+            }
+            for &r in &group.rows {
+                row_locals[r] = (k, post(&mut locals));
+            }
             if locals > 0 {
                 cones.push(Cone::Nonneg(locals));
             }
-            let g = sc.columns();
             let mut blk = p.push_block(locals, &cones);
-            for r in 0..d {
-                let k = sc.kind.local_index(r);
-                for j in 0..6 {
-                    blk.a_global(r, j, -g[(j, k)]);
+            for (&i, (alpha, beta, rho)) in group.contacts.iter().zip(own) {
+                let sc = &ctx.contacts[i];
+                let at = offsets[i];
+                let g = sc.columns();
+                for r in 0..sc.kind.vars() {
+                    let kk = sc.kind.local_index(r);
+                    for j in 0..6 {
+                        blk.a_global(at + r, j, -g[(j, kk)]);
+                    }
+                }
+                blk.b(at, c);
+                if let Some(a) = alpha {
+                    blk.a_local(at, a, 1.0);
+                    blk.q_local(a, -sc.lo);
+                }
+                if let (Some(b), Some(hi)) = (beta, sc.hi) {
+                    blk.a_local(at, b, -1.0);
+                    blk.q_local(b, hi);
+                }
+                if let Some(r) = rho {
+                    blk.a_local(at, r, -1.0);
+                    blk.e_local(0, r, 1.0);
                 }
             }
-            blk.b(0, c);
-            if let Some(a) = alpha {
-                blk.a_local(0, a, 1.0);
-                blk.q_local(a, -sc.lo);
-            }
-            if let (Some(b), Some(hi)) = (beta, sc.hi) {
-                blk.a_local(0, b, -1.0);
-                blk.q_local(b, hi);
-            }
-            if let Some(r) = rho {
-                blk.a_local(0, r, -1.0);
-                blk.e_local(0, r, 1.0);
+            for &r in &group.rows {
+                let row = &ctx.rows[r];
+                let mu = row_locals[r].1;
+                for (i, d) in &row.terms {
+                    let sc = &ctx.contacts[*i];
+                    let coef = sc.force_coefficients(d);
+                    for v in 0..sc.kind.vars() {
+                        blk.a_local(offsets[*i] + v, mu, -coef[sc.kind.local_index(v)]);
+                    }
+                }
+                blk.q_local(mu, row.bound);
             }
             for l in 0..locals {
-                blk.a_local(d + l, l, -1.0);
+                blk.a_local(rows + l, l, -1.0);
             }
         }
-        WrenchSpace { program: p }
+        WrenchSpace {
+            program: p,
+            groups,
+            offsets,
+            row_locals,
+        }
     }
 
     /// Each contact's scaled local variables: the duals of its cone rows.
@@ -108,7 +159,12 @@ impl WrenchSpace {
         ctx.contacts
             .iter()
             .enumerate()
-            .map(|(i, sc)| sc.kind.expand(point.duals(&self.program, i)))
+            .map(|(i, sc)| {
+                let duals = point.duals(&self.program, self.groups.place[i].0);
+                let at = self.offsets[i];
+                sc.kind
+                    .expand(duals.get(at..at + sc.kind.vars()).unwrap_or(&[]))
+            })
             .collect()
     }
 
@@ -116,16 +172,35 @@ impl WrenchSpace {
     pub(crate) fn judge(&self, ctx: &Context<'_>, outcome: &Outcome) -> Status {
         match outcome {
             Outcome::Solved { point, .. } => conclude::optimum(ctx, self.locals(ctx, point)),
-            Outcome::Unbounded { point } => conclude::escape(
-                ctx,
-                conclude::twist_from_multipliers(&ctx.scaling, &point.x),
-            ),
+            Outcome::Unbounded { point } => {
+                let rows: Vec<Real> = self
+                    .row_locals
+                    .iter()
+                    .map(|&(k, l)| {
+                        point
+                            .locals(&self.program, k)
+                            .get(l)
+                            .copied()
+                            .unwrap_or(Real::NAN)
+                    })
+                    .collect();
+                conclude::escape(
+                    ctx,
+                    conclude::certificate_from_multipliers(ctx, &point.x, &rows),
+                )
+            }
             // The dual always has a strictly feasible point (λ = 0): a claim
             // that it has none is numerical trouble.
             Outcome::Infeasible { .. } => Status::SolverFailure(SolverTrouble::NumericalError),
             Outcome::Trouble(t) => Status::SolverFailure(*t),
         }
     }
+}
+
+/// The next index of a counter, advancing it.
+fn post(counter: &mut usize) -> usize {
+    *counter += 1;
+    *counter - 1
 }
 
 /// Each contact's dual slack under the twist `λ` (scaled units): with

@@ -4,7 +4,9 @@
 //! `b_i`, and `z` for `min_max_normal`); each contact is a block with no
 //! locals whose rows are its cone `(n_i, e1·t_i/μ'_i, e2·t_i/μ'_i, b_i)`
 //! (affine in the globals through the map) and its bound and min-max rows.
-//! Equilibrium holds by construction: there are no equality rows.
+//! Equilibrium holds by construction: there are no equality rows. The
+//! agents' limit rows, linear in the forces and so affine in the globals,
+//! are one more block with no locals.
 
 use super::layout::ScrewLayout;
 use crate::allocate::clarabel::Outcome;
@@ -69,6 +71,32 @@ impl ScrewForm {
             if let Some(z) = z_col {
                 blk.a_global(row, i, 1.0);
                 blk.a_global(row, z, -1.0);
+            }
+        }
+        if !ctx.rows.is_empty() {
+            // The agents' rows, affine in the globals through the map:
+            // Σ d_i · (ν_i n_i + t0_i + Σ_j cols[j][i] x_j) ≤ bound.
+            let mut blk = p.push_block(0, &[Cone::Nonneg(ctx.rows.len())]);
+            for (r, row) in ctx.rows.iter().enumerate() {
+                let mut b = row.bound;
+                for (i, d) in &row.terms {
+                    b -= d.dot(&t0[*i]);
+                }
+                blk.b(r, b);
+                for j in 0..nv {
+                    let a: Real = row
+                        .terms
+                        .iter()
+                        .map(|(i, d)| d.dot(&layout.cols[j][*i]))
+                        .sum();
+                    let own: Real = row
+                        .terms
+                        .iter()
+                        .filter(|(i, _)| *i == j)
+                        .map(|(i, d)| d.dot(&ctx.contacts[*i].nu))
+                        .sum();
+                    blk.a_global(r, j, a + own);
+                }
             }
         }
         let mut offset = 0.0;
@@ -136,12 +164,22 @@ impl ScrewForm {
         let mut a = nalgebra::SMatrix::<Real, 9, 6>::zeros();
         let mut rhs = nalgebra::SVector::<Real, 9>::zeros();
         let mut row = 0;
+        let rows = self.row_multipliers(ctx, z)?;
         for (i, sc) in ctx.contacts.iter().enumerate() {
             let g = sc.columns();
             let duals = z.duals(&self.program, i);
+            // The agent rows' part of the cone duals: Σ_r m_r ĉ_r,i.
+            let mut agents = Local::zeros();
+            for (agent_row, m) in ctx.rows.iter().zip(&rows) {
+                for (j, d) in &agent_row.terms {
+                    if *j == i {
+                        agents += sc.force_coefficients(d) * *m;
+                    }
+                }
+            }
             let mut take = |k: usize, r: usize| -> Option<()> {
                 a.row_mut(row).copy_from(&g.column(k).transpose());
-                rhs[row] = *duals.get(r)?;
+                rhs[row] = *duals.get(r)? - agents[k];
                 row += 1;
                 Some(())
             };
@@ -156,6 +194,15 @@ impl ScrewForm {
         Some(lambda.iter().copied().collect())
     }
 
+    /// The agent rows' multipliers in a certificate `z` (none without agents).
+    fn row_multipliers(&self, ctx: &Context<'_>, z: &Point) -> Option<Vec<Real>> {
+        if ctx.rows.is_empty() {
+            return Some(Vec::new());
+        }
+        let duals = z.duals(&self.program, 3);
+        (duals.len() == ctx.rows.len()).then(|| duals.to_vec())
+    }
+
     /// Judges an engine's outcome on this program.
     pub(crate) fn judge(
         &self,
@@ -167,11 +214,13 @@ impl ScrewForm {
             Outcome::Solved { point, .. } => {
                 conclude::optimum(ctx, self.locals(layout, ctx, &point.x))
             }
-            Outcome::Infeasible { point } => conclude::escape(
-                ctx,
-                self.multipliers(layout, ctx, point)
-                    .and_then(|l| conclude::twist_from_multipliers(&ctx.scaling, &l)),
-            ),
+            Outcome::Infeasible { point } => {
+                let certificate = self
+                    .multipliers(layout, ctx, point)
+                    .zip(self.row_multipliers(ctx, point))
+                    .and_then(|(l, m)| conclude::certificate_from_multipliers(ctx, &l, &m));
+                conclude::escape(ctx, certificate)
+            }
             Outcome::Unbounded { .. } => Status::SolverFailure(SolverTrouble::UnboundedObjective),
             Outcome::Trouble(t) => Status::SolverFailure(*t),
         }

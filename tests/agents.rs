@@ -1,0 +1,820 @@
+//! Grasping agents: joint-torque and total-force limits in every
+//! formulation, checked against an independent formulation.
+//!
+//! The reference here is the plain contact-force program written from the
+//! physics alone (world-frame force vectors, SI units, its own tangent
+//! bases, clarabel with tight tolerances), built apart from the library's
+//! programs. `SCREWGRASP_AGENT_CASES` sets the number of random problems
+//! (default 400).
+
+mod common;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use common::{assert_answer, assert_verified, certificate_verified, joint_torques, rng};
+use rand::Rng;
+use screwgrasp::problem::{Problem, SolutionOut};
+use screwgrasp::{
+    Agent, AgentLimit, Contact, ContactModel, EngineChoice, Grasp, InputErrorKind, JointModel,
+    Objective, PathChoice, Real, ReusableAllocator, Settings, Status, Task, Vector3, Wrench,
+    allocate,
+};
+
+/// What the reference formulation concluded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reference {
+    Optimal(Real),
+    Infeasible,
+    Trouble,
+}
+
+/// Two unit vectors completing `n` to an orthonormal frame (Gram–Schmidt
+/// from the axis least aligned with it).
+fn frame(n: &Vector3) -> (Vector3, Vector3) {
+    let seed = if n.x.abs() < 0.6 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = (seed - n * n.dot(&seed)).normalize();
+    (e1, n.cross(&e1))
+}
+
+/// A sparse matrix from dense rows.
+fn csc(rows: &[Vec<Real>], n: usize) -> CscMatrix<Real> {
+    let (mut i, mut j, mut v) = (Vec::new(), Vec::new(), Vec::new());
+    for (r, row) in rows.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            if *x != 0.0 {
+                i.push(r);
+                j.push(c);
+                v.push(*x);
+            }
+        }
+    }
+    CscMatrix::new_from_triplets(rows.len(), n, i, j, v)
+}
+
+/// The plain contact-force program with every contact's cone, bounds,
+/// the agents' joint and total limits and the objective, solved by
+/// clarabel: per contact the world-frame force `f_i` and a torsion `τ_i`.
+fn reference(grasp: &Grasp, w: &Wrench, task: &Task) -> Reference {
+    let k = grasp.len();
+    let minmax = task.objective == Objective::MinMaxNormal;
+    let n = 4 * k + usize::from(minmax);
+    let keep = 1.0 - task.friction_margin;
+    let var = |i: usize, c: usize| 4 * i + c; // c: 0..3 force, 3 torsion
+    let mut eq: Vec<Vec<Real>> = Vec::new();
+    let mut eq_b = Vec::new();
+    // Σ f_i = −F; Σ p_i × f_i + τ_i ν_i = −M (about the origin).
+    for r in 0..6 {
+        let mut row = vec![0.0; n];
+        for (i, c) in grasp.contacts().iter().enumerate() {
+            let nu = c.normal.into_inner();
+            if r < 3 {
+                row[var(i, r)] = 1.0;
+            } else {
+                let a = r - 3;
+                // (p × f)_a = Σ_b ε_abc p_b f_c: the a-th row of [p]×.
+                let p = c.position;
+                let skew = [[0.0, -p.z, p.y], [p.z, 0.0, -p.x], [-p.y, p.x, 0.0]];
+                for b in 0..3 {
+                    row[var(i, b)] = skew[a][b];
+                }
+                row[var(i, 3)] = nu[a];
+            }
+        }
+        eq.push(row);
+        eq_b.push(-w.to_vector6()[r]);
+    }
+    let mut socs: Vec<(Vec<Vec<Real>>, usize)> = Vec::new();
+    let mut nonneg: Vec<(Vec<Real>, Real)> = Vec::new(); // a·x ≤ b
+    for (i, c) in grasp.contacts().iter().enumerate() {
+        let nu = c.normal.into_inner();
+        let (e1, e2) = frame(&nu);
+        let (mu, gamma) = match c.model {
+            ContactModel::Frictionless => (0.0, 0.0),
+            ContactModel::Point { friction } => (keep * friction, 0.0),
+            ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } => (keep * friction, keep * torsional_friction),
+        };
+        let along = |d: &Vector3, scale: Real| {
+            let mut row = vec![0.0; n];
+            for b in 0..3 {
+                row[var(i, b)] = d[b] * scale;
+            }
+            row
+        };
+        let torsion = |scale: Real| {
+            let mut row = vec![0.0; n];
+            row[var(i, 3)] = scale;
+            row
+        };
+        // s = −A x ∈ K: the cone rows are minus the cone's entries.
+        let neg = |row: Vec<Real>| row.into_iter().map(|x| -x).collect::<Vec<_>>();
+        let mut cone = vec![neg(along(&nu, 1.0))];
+        if mu > 0.0 {
+            cone.push(neg(along(&e1, 1.0 / mu)));
+            cone.push(neg(along(&e2, 1.0 / mu)));
+        } else {
+            eq.push(along(&e1, 1.0));
+            eq_b.push(0.0);
+            eq.push(along(&e2, 1.0));
+            eq_b.push(0.0);
+        }
+        if gamma > 0.0 {
+            cone.push(neg(torsion(1.0 / gamma)));
+        } else {
+            eq.push(torsion(1.0));
+            eq_b.push(0.0);
+        }
+        if cone.len() == 1 {
+            nonneg.push((cone.remove(0), 0.0));
+        } else {
+            let d = cone.len();
+            socs.push((cone, d));
+        }
+        if c.min_normal_force > 0.0 {
+            nonneg.push((along(&-nu, 1.0), -c.min_normal_force));
+        }
+        if let Some(hi) = c.max_normal_force {
+            nonneg.push((along(&nu, 1.0), hi));
+        }
+        if minmax {
+            let mut row = along(&nu, 1.0);
+            row[4 * k] = -1.0;
+            nonneg.push((row, 0.0));
+        }
+    }
+    for agent in grasp.agents() {
+        if let Some(t) = agent.max_total_normal_force {
+            let mut row = vec![0.0; n];
+            for &i in &agent.contacts {
+                let nu = grasp.contacts()[i].normal.into_inner();
+                for b in 0..3 {
+                    row[var(i, b)] += nu[b];
+                }
+            }
+            nonneg.push((row, t));
+        }
+        let Some(joints) = &agent.joints else {
+            continue;
+        };
+        let Some(max) = &joints.max_torque else {
+            continue;
+        };
+        for (q, hi) in max.iter().enumerate() {
+            for sign in [1.0, -1.0] {
+                let mut row = vec![0.0; n];
+                for (j, &i) in agent.contacts.iter().enumerate() {
+                    for b in 0..3 {
+                        row[var(i, b)] += sign * joints.jacobian[(3 * j + b, q)];
+                    }
+                }
+                nonneg.push((row, hi - sign * joints.bias[q]));
+            }
+        }
+    }
+    let mut a_rows = eq.clone();
+    let mut b = eq_b.clone();
+    let mut cones = vec![SupportedConeT::ZeroConeT(eq.len())];
+    for (rows, d) in socs {
+        a_rows.extend(rows);
+        b.extend(std::iter::repeat_n(0.0, d));
+        cones.push(SupportedConeT::SecondOrderConeT(d));
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(nonneg.len()));
+    for (row, rhs) in nonneg {
+        a_rows.push(row);
+        b.push(rhs);
+    }
+    let mut q = vec![0.0; n];
+    let mut p_diag = vec![0.0; n];
+    for (i, c) in grasp.contacts().iter().enumerate() {
+        let nu = c.normal.into_inner();
+        match task.objective {
+            Objective::MinNormalSum => {
+                for b in 0..3 {
+                    q[var(i, b)] = nu[b];
+                }
+            }
+            Objective::MinMaxNormal => q[4 * k] = 1.0,
+            Objective::MinForceNorm => {
+                for b in 0..3 {
+                    p_diag[var(i, b)] = 2.0;
+                }
+            }
+        }
+    }
+    let p = csc(
+        &(0..n)
+            .map(|r| {
+                (0..n)
+                    .map(|c| if r == c { p_diag[r] } else { 0.0 })
+                    .collect()
+            })
+            .collect::<Vec<_>>(),
+        n,
+    );
+    let a = csc(&a_rows, n);
+    let settings = DefaultSettings {
+        verbose: false,
+        tol_gap_abs: 1e-11,
+        tol_gap_rel: 1e-11,
+        tol_feas: 1e-11,
+        max_iter: 200,
+        ..DefaultSettings::default()
+    };
+    let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &b, &cones, settings) else {
+        return Reference::Trouble;
+    };
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Reference::Optimal(solver.solution.obj_val)
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Reference::Infeasible
+        }
+        _ => Reference::Trouble,
+    }
+}
+
+/// A random grasp of 1 to 5 agents of 1 to 4 contacts (and a few contacts
+/// of no agent) on a ball, its load, and an unlimited copy; the limits are
+/// set from the unlimited optimum's torques and totals, so that some bind,
+/// some are loose and some make it infeasible.
+fn random_case(seed: u64) -> Option<(Grasp, Wrench, Task)> {
+    let mut r = rng(seed);
+    let radius = r.random_range(0.03..0.2);
+    let agents = r.random_range(1..=5usize);
+    let mut contacts = Vec::new();
+    let mut owned = Vec::new();
+    for a in 0..agents {
+        let k = r.random_range(1..=4usize);
+        let mut mine = Vec::new();
+        for _ in 0..k {
+            mine.push(contacts.len());
+            let dir = common::unit(&mut r).into_inner();
+            let p = dir * radius;
+            let normal = -dir + common::vec3(&mut r, 0.3);
+            let model = match r.random_range(0..6) {
+                0 => ContactModel::Frictionless,
+                1 | 2 => ContactModel::Soft {
+                    friction: r.random_range(0.3..1.0),
+                    torsional_friction: r.random_range(0.001..0.02),
+                },
+                _ => ContactModel::Point {
+                    friction: r.random_range(0.3..1.0),
+                },
+            };
+            let mut c = Contact::new(p, normal, model).ok()?;
+            if r.random_bool(0.15) {
+                c = c
+                    .with_normal_force_bounds(r.random_range(0.0..2.0), None)
+                    .ok()?;
+            }
+            if r.random_bool(0.15) {
+                c = c
+                    .with_normal_force_bounds(0.0, Some(r.random_range(5.0..50.0)))
+                    .ok()?;
+            }
+            contacts.push(c);
+        }
+        owned.push((format!("agent {a}"), mine));
+    }
+    for _ in 0..r.random_range(0..3) {
+        let dir = common::unit(&mut r).into_inner();
+        let c = Contact::point(dir * radius, -dir, r.random_range(0.3..1.0)).ok()?;
+        contacts.push(c);
+    }
+    let w = Wrench::new(
+        common::vec3(&mut r, 10.0),
+        common::vec3(&mut r, 10.0 * radius * 0.3),
+    );
+    let objective = [
+        Objective::MinNormalSum,
+        Objective::MinMaxNormal,
+        Objective::MinForceNorm,
+    ][r.random_range(0..3)];
+    let margin = if r.random_bool(0.3) {
+        r.random_range(0.0..0.5)
+    } else {
+        0.0
+    };
+    let task = Task::new(objective).with_friction_margin(margin);
+    let bare = Grasp::new(contacts).ok()?;
+    let free = allocate(&bare, &w, &task, &Settings::default()).ok()?;
+    let forces: Vec<Vector3> = free.contacts().iter().map(|c| c.force).collect();
+    let mut list = Vec::new();
+    for (name, mine) in owned {
+        let mut agent = Agent::new(name, mine.clone());
+        if r.random_bool(0.8) {
+            let m = r.random_range(1..=3usize);
+            let rows: Vec<Vec<Real>> = (0..3 * mine.len())
+                .map(|_| (0..m).map(|_| r.random_range(-0.1..0.1)).collect())
+                .collect();
+            let mut joints = JointModel::new(&rows).ok()?;
+            let need: Vec<Real> = if forces.is_empty() {
+                vec![1.0; m]
+            } else {
+                (0..m)
+                    .map(|q| {
+                        (0..mine.len())
+                            .map(|j| joints.column(j, q).dot(&forces[mine[j]]))
+                            .sum::<Real>()
+                    })
+                    .collect()
+            };
+            let max: Vec<Real> = need
+                .iter()
+                .map(|t| (t.abs() * r.random_range(0.5..2.0)).max(0.01))
+                .collect();
+            let bias: Vec<Real> = max.iter().map(|m| m * r.random_range(-0.2..0.2)).collect();
+            joints = joints.with_max_torque(max).with_bias(bias);
+            agent = agent.with_joints(joints);
+        }
+        if r.random_bool(0.4) {
+            let total: Real = mine
+                .iter()
+                .map(|&i| free.contacts().get(i).map_or(1.0, |c| c.normal_force))
+                .sum();
+            agent = agent.with_max_total_normal_force((total * r.random_range(0.7..1.5)).max(0.1));
+        }
+        list.push(agent);
+    }
+    Some((bare.with_agents(list).ok()?, w, task))
+}
+
+fn cases() -> usize {
+    std::env::var("SCREWGRASP_AGENT_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(400)
+}
+
+#[test]
+fn agree_with_an_independent_formulation_on_random_grasps() {
+    let (mut optimal, mut infeasible, mut reference_trouble) = (0, 0, 0);
+    let (mut binding, mut blocked, mut screw) = (0, 0, 0);
+    let mut worst: Real = 0.0;
+    let mut seed = 0;
+    let mut done = 0;
+    while done < cases() {
+        seed += 1;
+        let Some((grasp, w, task)) = random_case(seed) else {
+            continue;
+        };
+        done += 1;
+        let expected = reference(&grasp, &w, &task);
+        for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
+            let settings = Settings::default().with_engine(engine);
+            let a = allocate(&grasp, &w, &task, &settings).unwrap();
+            let what = format!("seed {seed} ({engine:?}, {:?})", task.objective);
+            screw += usize::from(a.solver.path == screwgrasp::Path::Screw);
+            assert_answer(&grasp, &w, &task, &a, false, &what);
+            match (&a.status, expected) {
+                (Status::Optimal(o), Reference::Optimal(v)) => {
+                    let f = common::measure(&grasp, &w, &task, &a).force_scale;
+                    let unit = if task.objective == Objective::MinForceNorm {
+                        f * f
+                    } else {
+                        f
+                    };
+                    let diff = (o.objective_value - v).abs() / v.abs().max(unit);
+                    worst = worst.max(diff);
+                    assert!(
+                        diff <= 1e-7,
+                        "{what}: objective {} against the reference's {v} ({diff:.1e})",
+                        o.objective_value
+                    );
+                    optimal += 1;
+                    binding += usize::from(o.agents.iter().any(|x| !x.active_limits.is_empty()));
+                }
+                (Status::Infeasible(c), Reference::Infeasible) => {
+                    assert!(certificate_verified(&grasp, &w, task.friction_margin, c));
+                    infeasible += 1;
+                    blocked += usize::from(!c.blocking.is_empty());
+                }
+                (_, Reference::Trouble) => reference_trouble += 1,
+                (s, e) => panic!("{what}: {s:?} where the reference says {e:?}"),
+            }
+        }
+    }
+    eprintln!(
+        "agents: {optimal} optimal ({binding} with an active limit) and {infeasible} infeasible \
+         ({blocked} blocked by a limit) answers agree with the reference (worst objective \
+         difference {worst:.1e}; {screw} on the screw path); the reference had trouble \
+         {reference_trouble} times"
+    );
+    assert!(optimal > cases() / 2 && infeasible > cases() / 20);
+    assert!(binding > cases() / 5 && blocked > cases() / 20);
+    assert!(reference_trouble <= cases() / 100);
+}
+
+/// A copy of the grasp whose every agent limit is `factor` times looser.
+fn loosened(grasp: &Grasp, factor: Real) -> Grasp {
+    let agents = grasp
+        .agents()
+        .iter()
+        .map(|a| {
+            let mut a = a.clone();
+            a.max_total_normal_force = a.max_total_normal_force.map(|t| t * factor);
+            if let Some(j) = &mut a.joints {
+                j.max_torque = j
+                    .max_torque
+                    .as_ref()
+                    .map(|m| m.iter().map(|x| x * factor).collect());
+            }
+            a
+        })
+        .collect();
+    let bare = Grasp::new(grasp.contacts().to_vec()).unwrap();
+    bare.with_agents(agents).unwrap()
+}
+
+#[test]
+fn loose_limits_change_nothing() {
+    let mut compared = 0;
+    for seed in 1..200 {
+        let Some((grasp, w, task)) = random_case(seed) else {
+            continue;
+        };
+        let task = Task::new(Objective::MinForceNorm).with_friction_margin(task.friction_margin);
+        let bare = Grasp::new(grasp.contacts().to_vec()).unwrap();
+        let loose = loosened(&grasp, 1e3);
+        for path in [PathChoice::Auto, PathChoice::General] {
+            let s = Settings::default().with_path(path);
+            let without = allocate(&bare, &w, &task, &s).unwrap();
+            let with = allocate(&loose, &w, &task, &s).unwrap();
+            let (Status::Optimal(a), Status::Optimal(b)) = (&without.status, &with.status) else {
+                assert_eq!(without.status.name(), with.status.name(), "seed {seed}");
+                continue;
+            };
+            assert_verified(&loose, &w, &task, &with, 1e-9, "loose");
+            let f = common::measure(&bare, &w, &task, &without).force_scale;
+            for (x, y) in a.contacts.iter().zip(&b.contacts) {
+                let d = (x.force - y.force)
+                    .amax()
+                    .max((x.torsion - y.torsion).abs());
+                assert!(
+                    d <= 1e-9 * f,
+                    "seed {seed}: forces differ by {d:e} (scale {f})"
+                );
+            }
+            let v = (a.objective_value - b.objective_value).abs() / a.objective_value.max(f * f);
+            assert!(v <= 1e-9, "seed {seed}: objectives differ by {v:e}");
+            assert!(b.agents.iter().all(|x| x.active_limits.is_empty()));
+            compared += 1;
+        }
+    }
+    assert!(compared > 100, "{compared}");
+}
+
+fn problem(name: &str) -> Problem {
+    Problem::from_file(std::path::Path::new(&format!("problems/{name}"))).unwrap()
+}
+
+/// The pinch with the left finger's limits `[l0, l1]` (N·m).
+fn pinch_with(l0: Real, l1: Real) -> Problem {
+    let mut p = problem("two_link_pinch.json");
+    let mut agents = p.grasp.agents().to_vec();
+    if let Some(j) = &mut agents[0].joints {
+        j.max_torque = Some(vec![l0, l1]);
+    }
+    p.grasp = Grasp::new(p.grasp.contacts().to_vec())
+        .unwrap()
+        .with_agents(agents)
+        .unwrap();
+    p
+}
+
+#[test]
+fn tightening_a_joint_limit_raises_the_optimum_until_it_blocks() {
+    let mut last = 0.0;
+    let mut raised = 0;
+    let mut limit = 0.04;
+    loop {
+        let p = pinch_with(0.2, limit);
+        let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+        assert_answer(&p.grasp, &p.external, &p.task, &a, false, "pinch");
+        match &a.status {
+            Status::Optimal(o) => {
+                assert!(
+                    o.objective_value >= last * (1.0 - 1e-9),
+                    "at {limit}: {} after {last}",
+                    o.objective_value
+                );
+                if o.objective_value > last * (1.0 + 1e-6) && last > 0.0 {
+                    raised += 1;
+                }
+                // Once it binds, the left finger's second joint is at its limit.
+                if limit < 0.032 {
+                    assert!(o.agents[0].active_limits.contains(&AgentLimit::Joint(1)));
+                    let tau = o.agents[0].joint_torques.as_ref().unwrap()[1];
+                    assert!((tau.abs() - limit).abs() <= 1e-9 * limit.max(0.1));
+                }
+                last = o.objective_value;
+            }
+            Status::Infeasible(c) => {
+                assert!(raised >= 5, "only {raised} raises before infeasibility");
+                assert!(
+                    c.blocking.contains(&(0, AgentLimit::Joint(1))),
+                    "the cause names the tightened limit: {:?}",
+                    c.blocking
+                );
+                // Analytically: n ≤ (0.2 + 0.0689)/0.06 = 4.48 N from joint 0
+                // and n ≥ (0.05698 − l1)/0.010016 from joint 1 meet at 0.0121.
+                assert!(limit < 0.0125 && limit > 0.0115, "infeasible at {limit}");
+                return;
+            }
+            Status::SolverFailure(t) => panic!("at {limit}: {t}"),
+        }
+        limit *= 0.97;
+        assert!(limit > 1e-4, "never infeasible");
+    }
+}
+
+#[test]
+fn the_pinch_needs_the_squeeze_its_joint_allows() {
+    // Friction alone needs n = m g / (2 μ) = 2.4525 N per finger; the left
+    // finger's second joint, τ = −0.010016 n + 0.038726 t_z with t_z = m g / 2,
+    // may spend 0.025 N·m: n = (0.038726 · 1.4715 − 0.025) / 0.010016.
+    let p = problem("two_link_pinch.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    assert_verified(&p.grasp, &p.external, &p.task, &a, 1e-9, "pinch");
+    let o = a.optimum().unwrap();
+    let n = (0.038726 * 0.3 * 9.81 / 2.0 - 0.025) / 0.010016;
+    assert!(
+        (o.contacts[0].normal_force - n).abs() < 1e-5,
+        "{}",
+        o.contacts[0].normal_force
+    );
+    assert_eq!(o.agents[0].active_limits, vec![AgentLimit::Joint(1)]);
+    assert!(o.agents[1].active_limits.is_empty());
+    let free = Grasp::new(p.grasp.contacts().to_vec()).unwrap();
+    let b = allocate(&free, &p.external, &p.task, &Settings::default()).unwrap();
+    assert!((b.objective_value().unwrap() - 0.3 * 9.81 / 0.6).abs() < 1e-9);
+}
+
+#[test]
+fn every_path_and_engine_agree_with_agents() {
+    for name in [
+        "two_link_pinch.json",
+        "two_arms_box.json",
+        "tripod_joint_limits.json",
+    ] {
+        let p = problem(name);
+        let mut seen = Vec::new();
+        for path in [PathChoice::Auto, PathChoice::General] {
+            for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
+                let s = Settings::default().with_path(path).with_engine(engine);
+                let a = allocate(&p.grasp, &p.external, &p.task, &s).unwrap();
+                assert_answer(&p.grasp, &p.external, &p.task, &a, false, name);
+                seen.push((a.status.name(), a.objective_value()));
+            }
+        }
+        let mut loop_alloc =
+            ReusableAllocator::new(p.grasp.clone(), p.task, Settings::default()).unwrap();
+        for _ in 0..3 {
+            let a = loop_alloc.solve(&p.external).unwrap();
+            assert_answer(&p.grasp, &p.external, &p.task, &a, false, name);
+            seen.push((a.status.name(), a.objective_value()));
+        }
+        let (status, value) = seen[0];
+        for (s, v) in &seen {
+            assert_eq!(*s, status, "{name}: {seen:?}");
+            if let (Some(v), Some(value)) = (v, value) {
+                assert!((v - value).abs() <= 1e-8 * value, "{name}: {seen:?}");
+            }
+        }
+        let reference = reference(&p.grasp, &p.external, &p.task);
+        match (status, reference) {
+            ("optimal", Reference::Optimal(r)) => {
+                assert!(
+                    (value.unwrap() - r).abs() <= 1e-7 * r,
+                    "{name}: {value:?} vs {r}"
+                )
+            }
+            ("infeasible", Reference::Infeasible) => {}
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn the_tripod_is_infeasible_only_with_its_joint_limits() {
+    let p = problem("tripod_joint_limits.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let Status::Infeasible(c) = &a.status else {
+        panic!("{:?}", a.status)
+    };
+    assert!(certificate_verified(&p.grasp, &p.external, 0.0, c));
+    assert!(!c.blocking.is_empty());
+    // The twist alone proves nothing: the agents' terms are needed.
+    assert!(!common::certificate_holds(
+        &p.grasp,
+        &p.external,
+        0.0,
+        &c.twist
+    ));
+    let free = Grasp::new(p.grasp.contacts().to_vec()).unwrap();
+    let b = allocate(&free, &p.external, &p.task, &Settings::default()).unwrap();
+    assert!(b.is_optimal());
+    // The closed forms' joint torques, recomputed here from their forces.
+    let s = SolutionOut::new(&p, &a);
+    let an = s.analytic.unwrap();
+    let forces: Vec<Vector3> = (0..3)
+        .map(|i| {
+            let nu = p.grasp.contacts()[i].normal.into_inner();
+            let t = an.tangential_forces.unwrap()[i];
+            nu * an.normal_forces.unwrap()[i] + Vector3::new(t[0], t[1], t[2])
+        })
+        .collect();
+    let torques = an.joint_torques.unwrap();
+    for (k, t) in torques.iter().enumerate() {
+        let expected = joint_torques(&p.grasp, k, &forces).unwrap();
+        for (x, y) in t.as_ref().unwrap().iter().zip(&expected) {
+            assert!((x - y).abs() <= 1e-12, "{x} vs {y}");
+        }
+    }
+    assert!(!an.broken_limits.unwrap().is_empty());
+}
+
+#[test]
+fn total_force_limits_block_as_the_arms_problem_says() {
+    let mut p = problem("two_arms_box.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let o = a.optimum().unwrap();
+    assert!((o.agents[1].total_normal_force - 23.366).abs() < 1e-3);
+    let mut agents = p.grasp.agents().to_vec();
+    agents[1].max_total_normal_force = Some(23.0);
+    p.grasp = Grasp::new(p.grasp.contacts().to_vec())
+        .unwrap()
+        .with_agents(agents)
+        .unwrap();
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let c = a.certificate().expect("infeasible");
+    assert!(certificate_verified(&p.grasp, &p.external, 0.0, c));
+    assert_eq!(c.blocking, vec![(1, AgentLimit::TotalNormalForce)]);
+    // A total below the contacts' own lower bounds: infeasible, not an error.
+    let contacts: Vec<Contact> = (0..2)
+        .map(|i| {
+            let x = if i == 0 { -0.05 } else { 0.05 };
+            Contact::point(Vector3::new(x, 0.0, 0.0), Vector3::new(-x, 0.0, 0.0), 0.5)
+                .unwrap()
+                .with_normal_force_bounds(3.0, None)
+                .unwrap()
+        })
+        .collect();
+    let g = Grasp::new(contacts)
+        .unwrap()
+        .with_agents(vec![
+            Agent::new("hand", vec![0, 1]).with_max_total_normal_force(5.0),
+        ])
+        .unwrap();
+    let w = Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros());
+    let a = allocate(&g, &w, &Task::default(), &Settings::default()).unwrap();
+    let c = a.certificate().expect("infeasible");
+    assert!(certificate_verified(&g, &w, 0.0, c));
+    assert_eq!(c.blocking, vec![(0, AgentLimit::TotalNormalForce)]);
+}
+
+/// The field and kind of the error reading `agents` gives.
+fn agent_error(agents: &str) -> (String, InputErrorKind) {
+    let text = format!(
+        r#"{{"contacts": [
+            {{"position": [0.05, 0, 0], "normal": [-1, 0, 0], "friction": 0.5}},
+            {{"position": [-0.05, 0, 0], "normal": [1, 0, 0], "friction": 0.5}}],
+          "external_wrench": {{"force": [0, 0, -1]}}, "agents": {agents}}}"#
+    );
+    let e = Problem::from_json(&text).unwrap_err();
+    let f = e.fields().first().expect("a field error").clone();
+    (f.field, f.kind)
+}
+
+#[test]
+fn bad_agents_get_an_error_naming_the_field() {
+    let j = r#""contact_jacobian": [[0.1], [0], [0]]"#;
+    let cases: Vec<(String, &str)> = vec![
+        (
+            r#"[{"name": "a", "contacts": [2]}]"#.into(),
+            "agents[0].contacts[0]",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0]}, {"name": "b", "contacts": [1, 0]}]"#.into(),
+            "agents[1].contacts[1]",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0, 0]}]"#.into(),
+            "agents[0].contacts[1]",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0]}, {"name": "a", "contacts": [1]}]"#.into(),
+            "agents[1].name",
+        ),
+        (
+            r#"[{"name": "a", "contacts": []}]"#.into(),
+            "agents[0].contacts",
+        ),
+        (r#"[{"contacts": [0]}]"#.into(), "agents[0].name"),
+        (
+            r#"[{"name": "a", "contacts": [0], "contact_jacobian": [[0.1], [0]]}]"#.into(),
+            "agents[0].contact_jacobian",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "contact_jacobian": [[0.1, 0], [0], [0]]}]"#.into(),
+            "agents[0].contact_jacobian",
+        ),
+        (
+            format!(r#"[{{"name": "a", "contacts": [0], {j}, "max_joint_torque": [0]}}]"#),
+            "agents[0].max_joint_torque[0]",
+        ),
+        (
+            format!(r#"[{{"name": "a", "contacts": [0], {j}, "max_joint_torque": [1, 2]}}]"#),
+            "agents[0].max_joint_torque",
+        ),
+        (
+            format!(
+                r#"[{{"name": "a", "contacts": [0], {j}, "max_joint_torque": [1], "joint_torque_bias": [1.5]}}]"#
+            ),
+            "agents[0].joint_torque_bias[0]",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "max_joint_torque": [1]}]"#.into(),
+            "agents[0].max_joint_torque",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "joint_torque_bias": [1]}]"#.into(),
+            "agents[0].joint_torque_bias",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "max_total_normal_force": -1}]"#.into(),
+            "agents[0].max_total_normal_force",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "contact_jacobian": [[1e300], [0], [0]]}]"#.into(),
+            "agents[0].contact_jacobian[0][0]",
+        ),
+        (
+            r#"[{"name": "a", "contacts": [0], "hands": 2}]"#.into(),
+            "agents[0].hands",
+        ),
+        (r#"{"name": "a"}"#.into(), "agents"),
+    ];
+    for (agents, field) in cases {
+        let (f, kind) = agent_error(&agents);
+        assert_eq!(f, field, "{agents}: {kind}");
+    }
+    // "agents": [] reads as no agents.
+    let text = r#"{"contacts": [{"position": [0.05, 0, 0], "normal": [-1, 0, 0], "friction": 0.5}],
+        "external_wrench": {"force": [1, 0, 0]}, "agents": []}"#;
+    assert!(Problem::from_json(text).unwrap().grasp.agents().is_empty());
+}
+
+#[test]
+fn problems_with_agents_round_trip() {
+    for name in [
+        "two_link_pinch.json",
+        "two_arms_box.json",
+        "tripod_joint_limits.json",
+    ] {
+        let p = problem(name);
+        let back = Problem::from_json(&p.to_json().to_string()).unwrap();
+        assert_eq!(back, p, "{name}");
+    }
+}
+
+#[test]
+fn the_solution_reports_the_agents() {
+    let p = problem("two_link_pinch.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let v = serde_json::to_value(SolutionOut::new(&p, &a)).unwrap();
+    let agents = v["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 2);
+    assert_eq!(agents[0]["name"], "left finger");
+    assert_eq!(agents[0]["active_limits"], serde_json::json!(["joint[1]"]));
+    let usage = agents[0]["joint_torque_usage"].as_f64().unwrap();
+    assert!(usage <= 1.0 && usage > 1.0 - 1e-9, "{usage}");
+    let t = agents[0]["joint_torques"][1].as_f64().unwrap();
+    assert!((t - 0.025).abs() < 1e-9 * 0.025, "{t}");
+    let p = problem("tripod_joint_limits.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let v = serde_json::to_value(SolutionOut::new(&p, &a)).unwrap();
+    assert_eq!(v["agents"], serde_json::json!([]));
+    let e = &v["escape_twist"];
+    assert_eq!(e["joint_velocities"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        e["total_normal_multipliers"],
+        serde_json::json!([null, null, null])
+    );
+    assert!(!e["blocking_limits"].as_array().unwrap().is_empty());
+    // Without agents, none of the agent fields appear.
+    let p = problem("tripod_sphere.json");
+    let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default()).unwrap();
+    let v = serde_json::to_value(SolutionOut::new(&p, &a)).unwrap();
+    assert!(v.get("agents").is_none());
+    assert!(v["analytic"].get("joint_torques").is_none());
+}
