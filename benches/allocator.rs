@@ -12,6 +12,9 @@
 //! - `infeasible/{auto,clarabel,baseline}/N`: grasps that cannot hold
 //!   their load, N = 3 and 8, each answered with a verified certificate.
 //! - `large/N` and `large_clarabel/N`: 125 to 1000 mixed contacts.
+//! - `agents/{none,loose,binding,none_reusable,binding_reusable}/N`: the
+//!   same grasps with two-contact fingers of two joints each, without
+//!   agents, with effort limits that do not bind and that bind.
 //!
 //! Each benchmark but the last two cycles through 16 seeded grasps (point
 //! contacts on a 5 cm sphere, μ in [0.4, 0.8] (0.05 to 0.3 for the
@@ -19,12 +22,13 @@
 //! benches/medians.py` prints the medians and ratios afterwards.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use rand::{Rng, SeedableRng};
 use screwgrasp::allocate::bench_support::solve_baseline;
 use screwgrasp::allocate::{
     EngineChoice, PathChoice, ReusableAllocator, Settings, Status, Task, allocate,
 };
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
-use screwgrasp::{Grasp, Vector3, Wrench};
+use screwgrasp::{Agent, Grasp, JointModel, Vector3, Wrench};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -243,5 +247,131 @@ fn large(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, scaling, three_contact, reusable, infeasible, large);
+/// The grasp with its contacts in two-contact fingers (the last one alone
+/// when the count is odd), each with two revolute joints about random
+/// axes 5 cm from its contacts, and effort limits three times the efforts
+/// of the unconstrained optimum (plus 0.01 N·m), except the first
+/// finger's first joint: `factor` times its effort.
+fn with_fingers(grasp: &Grasp, w: &Wrench, factor: f64, seed: u64) -> Option<Grasp> {
+    let free = allocate(grasp, w, &Task::default(), &Settings::default()).ok()?;
+    let forces: Vec<Vector3> = free.contacts().iter().map(|c| c.force).collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut unit = || {
+        let v = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        v / v.norm().max(1e-9)
+    };
+    let mut agents = Vec::new();
+    for (k, chunk) in (0..grasp.len()).collect::<Vec<_>>().chunks(2).enumerate() {
+        // Joint axes through points 5 cm from the finger's first contact.
+        let tip = grasp.contacts()[chunk[0]].position;
+        let joints: Vec<(Vector3, Vector3)> =
+            (0..2).map(|_| (unit(), tip + unit() * 0.05)).collect();
+        let rows: Vec<Vec<f64>> = chunk
+            .iter()
+            .flat_map(|&i| {
+                let p = grasp.contacts()[i].position;
+                let cols: Vec<Vector3> = joints.iter().map(|(a, o)| a.cross(&(p - o))).collect();
+                (0..3).map(move |r| cols.iter().map(|c| c[r]).collect::<Vec<f64>>())
+            })
+            .collect();
+        let model = JointModel::new(&rows).ok()?;
+        let need: Vec<f64> = model.torques(&chunk.iter().map(|&i| forces[i]).collect::<Vec<_>>());
+        let max = need
+            .iter()
+            .enumerate()
+            .map(|(q, t)| match (k, q) {
+                (0, 0) => t.abs() * factor,
+                _ => t.abs() * 3.0 + 0.01,
+            })
+            .collect();
+        agents.push(
+            Agent::new(format!("finger {k}"), chunk.to_vec())
+                .with_joints(model.with_max_torque(max)),
+        );
+    }
+    grasp.clone().with_agents(agents).ok()
+}
+
+/// Agents' joint limits: the same grasps without agents, with limits that
+/// do not bind (three times the efforts needed) and with one that binds
+/// (0.9 times), fresh and in a control loop.
+fn agents(c: &mut Criterion) {
+    let mut g = configure(c);
+    for n in [3usize, 8, 32] {
+        let ps = problems(n);
+        let (task, settings) = (Task::default(), Settings::default());
+        let loose: Vec<(Grasp, Wrench)> = ps
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (g, w))| Some((with_fingers(g, w, 3.0, k as u64)?, *w)))
+            .collect();
+        let binding: Vec<(Grasp, Wrench)> = ps
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (g, w))| {
+                let b = with_fingers(g, w, 0.9, k as u64)?;
+                let a = allocate(&b, w, &task, &settings).ok()?;
+                let bound = a
+                    .optimum()?
+                    .agents
+                    .iter()
+                    .any(|x| !x.active_limits.is_empty());
+                bound.then_some((b, *w))
+            })
+            .collect();
+        let bare: Vec<(Grasp, Wrench)> = binding
+            .iter()
+            .map(|(g, w)| (Grasp::new(g.contacts().to_vec()).unwrap(), *w))
+            .collect();
+        bench_allocate(&mut g, BenchmarkId::new("agents/none", n), &bare, settings);
+        bench_allocate(
+            &mut g,
+            BenchmarkId::new("agents/loose", n),
+            &loose,
+            settings,
+        );
+        bench_allocate(
+            &mut g,
+            BenchmarkId::new("agents/binding", n),
+            &binding,
+            settings,
+        );
+        for (name, set) in [
+            ("agents/none_reusable", &bare),
+            ("agents/binding_reusable", &binding),
+        ] {
+            let mut reusers: Vec<ReusableAllocator> = set
+                .iter()
+                .filter_map(|(grasp, _)| ReusableAllocator::new(grasp.clone(), task, settings).ok())
+                .collect();
+            let mut i = 0;
+            let mut k = 0u32;
+            g.bench_function(BenchmarkId::new(name, n), |b| {
+                b.iter(|| {
+                    i = (i + 1) % reusers.len();
+                    k = k.wrapping_add(1);
+                    let a = f64::from(k % 8) * 0.7;
+                    let w = set[i].1
+                        + Wrench::new(Vector3::new(a.cos(), a.sin(), 0.0) * 0.2, Vector3::zeros());
+                    black_box(reusers[i].solve(&w))
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    scaling,
+    three_contact,
+    reusable,
+    infeasible,
+    large,
+    agents
+);
 criterion_main!(benches);

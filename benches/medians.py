@@ -55,3 +55,9 @@ if len(pts) >= 2:
     my = sum(y for _, y in pts) / len(pts)
     slope = sum((x - mx) * (y - my) for x, y in pts) / sum((x - mx) ** 2 for x, _ in pts)
     print(f"| large: log-log slope, N = 125 … 1000 | {slope:.3f} | ≤ 1.05 |")
+
+for n in [3, 8, 32]:
+    target = "≤ 1.5"
+    ratio(f"agents, limits that do not bind / none, N = {n}", row(f"agents_loose/{n}"), row(f"agents_none/{n}"), target)
+    ratio(f"agents, one binding limit / none, N = {n}", row(f"agents_binding/{n}"), row(f"agents_none/{n}"), target)
+    ratio(f"agents, binding, reusable / none reusable, N = {n}", row(f"agents_binding_reusable/{n}"), row(f"agents_none_reusable/{n}"), target)

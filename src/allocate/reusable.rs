@@ -22,6 +22,11 @@
 //!    reused); the screw path's §5 basis and map are computed once per
 //!    grasp, only the load term per cycle.
 //!
+//! With agents' limits a second allocator keeps the relaxation without
+//! them, solved first while the limits do not bind; after a cycle where one
+//! binds, the whole program goes first (screening is for the relaxation
+//! only: an agent's limits couple its contacts).
+//!
 //! Every answer goes through the same polish and independent check as a
 //! fresh one, and anything inconclusive is handed to a fresh allocation,
 //! so the answers are those of [`super::allocate`].
@@ -94,8 +99,13 @@ pub struct ReusableAllocator {
     builds: u32,
     screened: u32,
     /// For a grasp with agents' limits: the allocator of the relaxation
-    /// without them, tried first ([`dispatch::within_limits`]).
+    /// without them, tried first ([`dispatch::within_limits`]) unless the
+    /// last cycle's limits bound.
     relaxed: Option<Box<ReusableAllocator>>,
+    /// Whether an agent's limit was active (or blocked) in the last cycle:
+    /// the next one then solves the whole program first, since a limit
+    /// that binds in one cycle of a control loop mostly binds in the next.
+    bound: bool,
 }
 
 impl ReusableAllocator {
@@ -125,6 +135,7 @@ impl ReusableAllocator {
             builds: 0,
             screened: 0,
             relaxed,
+            bound: false,
         })
     }
 
@@ -147,18 +158,27 @@ impl ReusableAllocator {
     /// Allocates against `external` (N, N·m about the origin), reusing the
     /// warm starts, solvers and support of the previous calls. With agents'
     /// limits, the relaxation without them is solved first, as
-    /// [`super::allocate`] does.
+    /// [`super::allocate`] does, except after a cycle where a limit bound:
+    /// then the whole program is (so where no limit binds after all, the
+    /// answer can differ from [`super::allocate`]'s by the solver's
+    /// tolerance, not more).
     pub fn solve(&mut self, external: &Wrench) -> Result<Allocation, AllocateError> {
         dispatch::validate(external, &self.task, &self.settings)?;
         let start = Instant::now();
-        let Some(relaxed) = self.relaxed.as_mut() else {
-            return self.solve_whole(external, start);
+        let relaxed = match self.relaxed.as_mut() {
+            Some(r) if !self.bound => r,
+            _ => {
+                let a = self.solve_whole(external, start)?;
+                self.bound = binds(&a);
+                return Ok(a);
+            }
         };
         let first = relaxed.solve(external)?;
         let mut a = match dispatch::within_limits(&self.grasp, external, &self.task, first) {
             Ok(a) => a,
             Err(spent) => dispatch::with_cost_of(self.solve_whole(external, start)?, spent),
         };
+        self.bound = binds(&a);
         a.solver.solve_time = start.elapsed();
         Ok(a)
     }
@@ -266,6 +286,16 @@ impl ReusableAllocator {
         self.grasp = grasp;
         self.plan = plan;
         Ok(kept)
+    }
+}
+
+/// Whether an agent's limit is active in `a`, or takes part in its
+/// certificate.
+fn binds(a: &Allocation) -> bool {
+    match &a.status {
+        Status::Optimal(o) => o.agents.iter().any(|x| !x.active_limits.is_empty()),
+        Status::Infeasible(c) => !c.blocking.is_empty(),
+        Status::SolverFailure(_) => false,
     }
 }
 

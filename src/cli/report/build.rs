@@ -4,7 +4,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use screwgrasp::allocate::compare_with_analytic;
+use screwgrasp::allocate::{Allocation, Status, compare_with_analytic};
 use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{ContactModel, Real};
 
@@ -71,8 +71,9 @@ fn models(p: &Problem) -> String {
 }
 
 /// Whether the analytic allocation would hold: `holds`, or what it breaks
-/// (`slips`, `pulls`, `over limits`).
-fn analytic_verdict(p: &Problem, a: &screwgrasp::closed_form::AnalyticAllocation) -> String {
+/// (`slips`, `pulls`, `over limits`, `breaks agent limits`).
+fn analytic_verdict(p: &Problem, c: &screwgrasp::allocate::AnalyticComparison) -> String {
+    let a = &c.analytic;
     let mut broken = Vec::new();
     if a.friction_usage.iter().any(|u| u.is_some_and(|u| u > 1.0)) {
         broken.push("slips");
@@ -88,6 +89,9 @@ fn analytic_verdict(p: &Problem, a: &screwgrasp::closed_form::AnalyticAllocation
         .any(|(c, n)| n < c.min_normal_force || c.max_normal_force.is_some_and(|hi| n > hi));
     if outside {
         broken.push("over limits");
+    }
+    if !c.broken_limits.is_empty() {
+        broken.push("breaks agent limits");
     }
     if broken.is_empty() {
         "holds".to_string()
@@ -213,6 +217,81 @@ struct ProblemResult {
     row: Vec<String>,
     comparison: Option<Block>,
     picture: Block,
+    agents: Vec<Vec<String>>,
+}
+
+/// Numbers as `(a, b, …)` to five digits.
+fn numbers(v: &[Real]) -> String {
+    let items: Vec<String> = v.iter().map(|x| sig(*x)).collect();
+    format!("({})", items.join(", "))
+}
+
+/// One row per agent of a problem: its contacts and limits, and what the
+/// optimum asks of it (or which of its limits block), beside the paper's
+/// analytic allocation for three contacts.
+fn agent_rows(stem: &str, p: &Problem, a: &Allocation, s: &SolutionOut) -> Vec<Vec<String>> {
+    let analytic = s.analytic.as_ref();
+    p.grasp
+        .agents()
+        .iter()
+        .enumerate()
+        .map(|(k, agent)| {
+            let limits = agent
+                .joints
+                .as_ref()
+                .and_then(|j| j.max_torque.as_deref())
+                .map_or("–".to_string(), numbers);
+            let (total, torques, usage, state) = match &a.status {
+                Status::Optimal(o) => {
+                    let f = &o.agents[k];
+                    let active: Vec<String> = f.active_limits.iter().map(|l| l.name()).collect();
+                    (
+                        sig(f.total_normal_force),
+                        f.joint_torques.as_deref().map_or("–".to_string(), numbers),
+                        f.joint_torque_usage
+                            .map_or("–".to_string(), |u| format!("{:.1}", 100.0 * u)),
+                        if active.is_empty() {
+                            "none active".to_string()
+                        } else {
+                            format!("active: {}", active.join(", "))
+                        },
+                    )
+                }
+                Status::Infeasible(c) => {
+                    let blocks: Vec<String> = c
+                        .blocking
+                        .iter()
+                        .filter(|(b, _)| *b == k)
+                        .map(|(_, l)| l.name())
+                        .collect();
+                    let state = if blocks.is_empty() {
+                        "–".to_string()
+                    } else {
+                        format!("blocks: {}", blocks.join(", "))
+                    };
+                    ("–".into(), "–".into(), "–".into(), state)
+                }
+                Status::SolverFailure(_) => ("–".into(), "–".into(), "–".into(), "–".into()),
+            };
+            let analytic_torques = analytic
+                .and_then(|an| an.joint_torques.as_ref())
+                .and_then(|t| t.get(k).cloned().flatten())
+                .map_or("–".to_string(), |t| numbers(&t));
+            vec![
+                stem.to_string(),
+                agent.name.clone(),
+                format!("{:?}", agent.contacts),
+                agent
+                    .max_total_normal_force
+                    .map_or("–".to_string(), |t| format!("{} / {}", total, sig(t))),
+                limits,
+                torques,
+                usage,
+                state,
+                analytic_torques,
+            ]
+        })
+        .collect()
 }
 
 fn problem_result(
@@ -233,7 +312,7 @@ fn problem_result(
             sig(c.analytic.normal_sum),
             c.saving
                 .map_or("–".to_string(), |x| format!("{:.1}", 100.0 * x)),
-            analytic_verdict(p, &c.analytic),
+            analytic_verdict(p, c),
         ),
         Some(Err(e)) => (e.code().to_string(), "–".into(), "–".into()),
         None => ("–".into(), "–".into(), "–".into()),
@@ -285,6 +364,7 @@ fn problem_result(
         caption,
     )?;
     Ok(ProblemResult {
+        agents: agent_rows(&stem, p, a, &s),
         row,
         comparison,
         picture,
@@ -302,6 +382,7 @@ fn problems_section(
     let mut rows = Vec::new();
     let mut comparisons = Vec::new();
     let mut pictures = Vec::new();
+    let mut agents = Vec::new();
     for (file, p) in problems {
         bar.set_message(shown(file));
         let t = time_problem(p, file, repeat)?;
@@ -309,6 +390,7 @@ fn problems_section(
         rows.push(r.row);
         comparisons.extend(r.comparison);
         pictures.push(r.picture);
+        agents.extend(r.agents);
         bar.inc(1);
     }
     let mut blocks = vec![
@@ -341,6 +423,26 @@ fn problems_section(
         Block::Paragraph("For each three-contact problem where the closed forms exist: the friction each contact uses, closed form against cone program. The closed forms fix the normal forces from the load alone; the optimum chooses them, squeezing just enough to keep every contact in its cone (at 1 the contact is on the verge of slipping: the least squeeze uses friction to its limit, and a friction margin buys a safety factor).".into()),
     ];
     blocks.extend(comparisons);
+    if !agents.is_empty() {
+        blocks.push(Block::Heading(1, "Agents".into()));
+        blocks.push(Block::Paragraph("Every agent of the problems that have them (fingers, arms: contacts grouped with joint-effort and payload limits): its contacts, its total normal force against its payload limit, its joint-effort limits and the efforts the optimum asks, the largest as a percentage of its limit, which limits are active at the optimum (or, for an infeasible problem, which of its limits the certificate leans on), and for three contacts the efforts of the paper's analytic allocation, which knows nothing of the limits. Efforts in N·m.".into()));
+        blocks.push(Block::Table(
+            [
+                "problem",
+                "agent",
+                "contacts",
+                "total / limit N",
+                "effort limits",
+                "efforts at the optimum",
+                "usage %",
+                "limits",
+                "analytic efforts",
+            ]
+            .map(String::from)
+            .to_vec(),
+            agents,
+        ));
+    }
     blocks.push(Block::Heading(1, "The grasps".into()));
     blocks.extend(pictures);
     Ok(blocks)
