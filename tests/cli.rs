@@ -894,3 +894,79 @@ fn batch_streams_ten_thousand_problems_in_flat_memory() {
         "peak RSS {large} KiB for 10 000 problems against {small} KiB for 1 000"
     );
 }
+
+/// Lines of batch output with the timing (the one field that differs
+/// between runs) removed.
+fn untimed(text: &str) -> Vec<String> {
+    text.lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            if let Some(s) = v.get_mut("solver") {
+                s["solve_time_s"] = serde_json::Value::Null;
+            }
+            v.to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn batch_resume_after_kill_9_gives_the_uninterrupted_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("grasps.jsonl");
+    let (full, part) = (dir.path().join("full.jsonl"), dir.path().join("part.jsonl"));
+    let s = |p: &Path| p.display().to_string();
+    let r = run(&[
+        "generate",
+        "--count",
+        "4000",
+        "--contacts",
+        "8",
+        "--seed",
+        "5",
+        &s(&input),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let r = run(&["batch", &s(&input), "--out", &s(&full)]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let expected = untimed(&std::fs::read_to_string(&full).unwrap());
+    assert_eq!(expected.len(), 4000);
+    // Killed part-way (SIGKILL: no chance to flush), then resumed.
+    let mut child = bin()
+        .args(["batch", &s(&input), "--out", &s(&part), "--jobs", "1"])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::fs::metadata(&part).map_or(0, |m| m.len()) < 200_000 {
+        assert!(started.elapsed().as_secs() < 60, "the batch wrote nothing");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let killed = std::fs::read(&part).unwrap();
+    let kept = killed.iter().filter(|b| **b == b'\n').count();
+    assert!(kept > 0 && kept < 4000, "killed after {kept} lines");
+    // A torn last line, as a power cut leaves one: cut mid-line.
+    let torn = killed.len() - 17;
+    std::fs::write(&part, &killed[..torn]).unwrap();
+    let r = run(&["batch", &s(&input), "--out", &s(&part), "--resume"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("kept from the stopped run"),
+        "{}",
+        r.stderr
+    );
+    let resumed = untimed(&std::fs::read_to_string(&part).unwrap());
+    assert_eq!(resumed.len(), expected.len(), "no line lost or duplicated");
+    for (k, (a, b)) in resumed.iter().zip(&expected).enumerate() {
+        assert_eq!(a, b, "line {}", k + 1);
+    }
+    // Resuming a finished run solves nothing more.
+    let r = run(&["batch", &s(&input), "--out", &s(&part), "--resume"]);
+    assert!(
+        r.stderr.contains("batch: 0 problems after the 4000 kept"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(untimed(&std::fs::read_to_string(&part).unwrap()), expected);
+}

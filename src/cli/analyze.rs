@@ -2,11 +2,8 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{Settings, force_closure, min_friction_for_closure};
-use screwgrasp::closed_form::{FrictionBasis, expand_wrench};
-use screwgrasp::problem::Problem;
-use screwgrasp::{Real, Screw, grasp_matrix};
-use serde::Serialize;
+use screwgrasp::Real;
+use screwgrasp::problem::AnalysisOut;
 
 use super::table::{num, vec3};
 use super::{Exit, Failure, Out, read_problem, shown};
@@ -26,125 +23,11 @@ pub struct Args {
     json: bool,
 }
 
-#[derive(Serialize)]
-struct GraspMatrixOut {
-    rank: usize,
-    singular_values: Vec<Real>,
-    /// The torque reference: the contacts' centroid (m).
-    center: [Real; 3],
-    /// Torque rows are divided by this length (m).
-    length_scale: Real,
-}
-
-#[derive(Serialize)]
-struct ClosureOut {
-    is_force_closure: bool,
-    margin: Option<Real>,
-}
-
-/// The §5 basis and §4 multipliers; screws as `[ω; moment about origin]`.
-#[derive(Serialize)]
-struct ClosedFormOut {
-    status: &'static str,
-    tangent_point: Option<[Real; 3]>,
-    xi: Option<Vec<[Real; 6]>>,
-    eta: Option<Vec<[Real; 6]>>,
-    sigma: Option<Vec<[Real; 6]>>,
-    s: Option<Vec<[Real; 6]>>,
-    dual_multipliers: Option<Vec<[Real; 2]>>,
-    /// Largest off-diagonal Klein form over the largest diagonal one.
-    biorthogonality: Option<Real>,
-    conditioning: Option<Real>,
-}
-
-#[derive(Serialize)]
-struct AnalysisOut {
-    name: Option<String>,
-    contacts: usize,
-    grasp_matrix: GraspMatrixOut,
-    force_closure: ClosureOut,
-    min_friction_for_closure: Option<Real>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    closed_form: Option<ClosedFormOut>,
-}
-
-fn screws(s: &[Screw; 3]) -> Vec<[Real; 6]> {
-    s.iter()
-        .map(|x| {
-            let v = x.to_vector6();
-            [v[0], v[1], v[2], v[3], v[4], v[5]]
-        })
-        .collect()
-}
-
-fn closed_form(p: &Problem) -> Option<ClosedFormOut> {
-    let &[a, b, c] = p.grasp.contacts() else {
-        return None;
-    };
-    let cs = [a, b, c];
-    let lines = cs.map(|c| c.normal_line());
-    let multipliers = expand_wrench(&-Screw::from(p.external), &lines)
-        .ok()
-        .map(|f| f.iter().map(|d| [d.re, d.du]).collect());
-    Some(
-        match FrictionBasis::new(cs.map(|c| c.position), cs.map(|c| c.normal)) {
-            Ok(basis) => {
-                let m = basis.klein_matrix();
-                let diag = (0..6).map(|i| m[(i, i)].abs()).fold(0.0, Real::max);
-                let off = (0..6)
-                    .flat_map(|r| (0..6).map(move |c| (r, c)))
-                    .filter(|(r, c)| r != c)
-                    .map(|(r, c)| m[(r, c)].abs())
-                    .fold(0.0, Real::max);
-                let t = basis.tangent_point;
-                ClosedFormOut {
-                    status: "ok",
-                    tangent_point: Some([t.x, t.y, t.z]),
-                    xi: Some(screws(&basis.xi)),
-                    eta: Some(screws(&basis.eta)),
-                    sigma: Some(screws(&basis.sigma)),
-                    s: Some(screws(&basis.s)),
-                    dual_multipliers: multipliers,
-                    biorthogonality: Some(off / diag),
-                    conditioning: Some(basis.conditioning),
-                }
-            }
-            Err(e) => ClosedFormOut {
-                status: e.code(),
-                tangent_point: None,
-                xi: None,
-                eta: None,
-                sigma: None,
-                s: None,
-                dual_multipliers: multipliers,
-                biorthogonality: None,
-                conditioning: None,
-            },
-        },
-    )
-}
-
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let p = read_problem(&args.file)?;
-    let settings = Settings::default();
-    let gm = grasp_matrix(&p.grasp);
-    let fc = force_closure(&p.grasp, &settings);
-    let analysis = AnalysisOut {
-        name: p.name.clone(),
-        contacts: p.grasp.len(),
-        grasp_matrix: GraspMatrixOut {
-            rank: gm.rank,
-            singular_values: gm.singular_values.clone(),
-            center: [gm.center.x, gm.center.y, gm.center.z],
-            length_scale: gm.length,
-        },
-        force_closure: ClosureOut {
-            is_force_closure: fc.is_force_closure,
-            margin: fc.margin,
-        },
-        min_friction_for_closure: min_friction_for_closure(&p.grasp, &settings),
-        closed_form: closed_form(&p),
-    };
+    let analysis = AnalysisOut::new(&p);
+    let gm = &analysis.grasp_matrix;
+    let fc = &analysis.force_closure;
     let mut out = Out::new();
     if args.json {
         out.json(&analysis)?;
@@ -164,8 +47,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     ))?;
     out.line(format!(
         "                    (torques about the contacts' centroid {} m, divided by {} m)",
-        vec3(&gm.center),
-        num(gm.length)
+        vec3(&gm.center.into()),
+        num(gm.length_scale)
     ))?;
     let margin = fc.margin.map(num).unwrap_or_else(|| "none".to_string());
     out.line(format!(

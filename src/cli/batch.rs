@@ -3,7 +3,9 @@
 //! Inputs are streamed: problems are read, solved (rayon, `--jobs`
 //! threads) and written in chunks of [`CHUNK`], in input order, so memory
 //! stays flat however many there are. A bad problem gives a line with
-//! `"status": "invalid_input"` and does not stop the batch.
+//! `"status": "invalid_input"` and does not stop the batch. `--resume`
+//! continues a stopped run from its output file: one line per problem, in
+//! input order, so the complete lines say which problems are done.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, IsTerminal, Write};
@@ -12,9 +14,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use screwgrasp::allocate::{Settings, Status, allocate};
-use screwgrasp::problem::{MAX_FILE_BYTES, Problem, SolutionOut};
-use serde::Serialize;
+use screwgrasp::problem::{LineStatus, MAX_FILE_BYTES, Problem, solution_line};
 
 use super::{Exit, Failure, shown};
 
@@ -39,6 +39,35 @@ pub struct Args {
     /// Threads to solve with (default: one per core).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     jobs: Option<u32>,
+    /// Continue a run that stopped part-way: keep the complete lines of
+    /// `--out` (a torn last line is cut off and redone), skip the problems
+    /// they answer, and append the rest.
+    #[arg(long, requires = "out")]
+    resume: bool,
+}
+
+/// Opens `path` to continue a stopped run: the file cut back to its last
+/// complete line (one ending in a newline), opened for appending, and how
+/// many complete lines it holds. A missing file starts afresh.
+fn reopen(path: &Path) -> Result<(File, usize), Failure> {
+    let fail = |e: std::io::Error| Failure::Input(format!("{}: cannot resume: {e}", shown(path)));
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+        Err(e) => return Err(fail(e)),
+    };
+    let keep = bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
+    let done = bytes[..keep].iter().filter(|b| **b == b'\n').count();
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .truncate(false)
+        .open(path)
+        .map_err(fail)?;
+    file.set_len(keep as u64).map_err(fail)?;
+    let mut file = file;
+    std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0)).map_err(fail)?;
+    Ok((file, done))
 }
 
 /// One problem to solve.
@@ -57,81 +86,18 @@ enum Item {
     },
 }
 
-#[derive(Serialize)]
-struct Solved<'a> {
-    file: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    line: Option<usize>,
-    #[serde(flatten)]
-    solution: SolutionOut,
-}
-
-#[derive(Serialize)]
-struct Invalid<'a> {
-    file: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    line: Option<usize>,
-    status: &'static str,
-    error: String,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Optimal,
-    Infeasible,
-    SolverFailure,
-    Invalid,
-}
-
-fn solve(file: &str, line: Option<usize>, problem: Result<Problem, String>) -> (String, Kind) {
-    let invalid = |error: String| {
-        let l = Invalid {
-            file,
-            line,
-            status: "invalid_input",
-            error,
-        };
-        (serde_json::to_string(&l).unwrap_or_default(), Kind::Invalid)
-    };
-    let problem = match problem {
-        Ok(p) => p,
-        Err(e) => return invalid(e),
-    };
-    match allocate(
-        &problem.grasp,
-        &problem.external,
-        &problem.task,
-        &Settings::default(),
-    ) {
-        Ok(a) => {
-            let kind = match a.status {
-                Status::Optimal(_) => Kind::Optimal,
-                Status::Infeasible(_) => Kind::Infeasible,
-                Status::SolverFailure(_) => Kind::SolverFailure,
-            };
-            let s = Solved {
-                file,
-                line,
-                solution: SolutionOut::new(&problem, &a),
-            };
-            (serde_json::to_string(&s).unwrap_or_default(), kind)
-        }
-        Err(e) => invalid(e.to_string()),
-    }
-}
-
-fn process(item: &Item) -> (String, Kind) {
+fn process(item: &Item) -> (String, LineStatus) {
     match item {
         Item::File(path) => {
             let file = shown(path);
             let p = Problem::from_file(path).map_err(|e| e.error.to_string());
-            solve(&file, None, p)
+            solution_line(&file, None, p)
         }
         Item::Line { file, line, text } => {
             let p = Problem::from_json(text).map_err(|e| e.to_string());
-            solve(file, Some(*line), p)
+            solution_line(file, Some(*line), p)
         }
-        Item::Broken { file, line, error } => solve(file, *line, Err(error.clone())),
+        Item::Broken { file, line, error } => solution_line(file, *line, Err(error.clone())),
     }
 }
 
@@ -256,7 +222,13 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .num_threads(jobs)
         .build()
         .map_err(|e| Failure::Internal(format!("starting {jobs} threads: {e}")))?;
+    let mut skip = 0;
     let mut sink: Box<dyn Write> = match &args.out {
+        Some(path) if args.resume => {
+            let (file, done) = reopen(path)?;
+            skip = done;
+            Box::new(std::io::BufWriter::new(file))
+        }
         Some(path) => Box::new(std::io::BufWriter::new(
             File::create(path)
                 .map_err(|e| Failure::Input(format!("{}: cannot write: {e}", shown(path))))?,
@@ -297,7 +269,9 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let start = Instant::now();
     let mut counts = [0usize; 4];
     let mut chunk: Vec<Item> = Vec::with_capacity(CHUNK);
-    let mut items = items(&args.inputs).peekable();
+    // On --resume, the problems the kept lines answer (one line each, in
+    // input order) are passed over unsolved.
+    let mut items = items(&args.inputs).skip(skip).peekable();
     while items.peek().is_some() {
         // Up to CHUNK problems, and no more than MAX_FILE_BYTES of text held.
         chunk.clear();
@@ -309,7 +283,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             }
             chunk.push(item);
         }
-        let results: Vec<(String, Kind)> = pool.install(|| chunk.par_iter().map(process).collect());
+        let results: Vec<(String, LineStatus)> =
+            pool.install(|| chunk.par_iter().map(process).collect());
         for (line, kind) in results {
             writeln!(sink, "{line}")?;
             counts[kind as usize] += 1;
@@ -324,19 +299,24 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     }
     let total: usize = counts.iter().sum();
     let secs = start.elapsed().as_secs_f64();
+    let resumed = if args.resume {
+        format!(" after the {skip} kept from the stopped run")
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         std::io::stderr(),
-        "screwgrasp batch: {total} problems in {secs:.2} s ({:.0}/s, {jobs} thread{}): {} optimal, {} infeasible, {} solver_failure, {} invalid",
+        "screwgrasp batch: {total} problems{resumed} in {secs:.2} s ({:.0}/s, {jobs} thread{}): {} optimal, {} infeasible, {} solver_failure, {} invalid",
         total as f64 / secs.max(1e-9),
         if jobs == 1 { "" } else { "s" },
-        counts[Kind::Optimal as usize],
-        counts[Kind::Infeasible as usize],
-        counts[Kind::SolverFailure as usize],
-        counts[Kind::Invalid as usize],
+        counts[LineStatus::Optimal as usize],
+        counts[LineStatus::Infeasible as usize],
+        counts[LineStatus::SolverFailure as usize],
+        counts[LineStatus::Invalid as usize],
     );
-    Ok(if counts[Kind::Invalid as usize] > 0 {
+    Ok(if counts[LineStatus::Invalid as usize] > 0 {
         Exit::InvalidInput
-    } else if counts[Kind::SolverFailure as usize] > 0 {
+    } else if counts[LineStatus::SolverFailure as usize] > 0 {
         Exit::SolverFailure
     } else {
         Exit::Done

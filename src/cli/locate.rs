@@ -2,10 +2,8 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{Settings, force_closure};
-use screwgrasp::closed_form::{ThirdContactError, bracket_axis, locate_third_contact};
-use screwgrasp::{Contact, ContactModel, Grasp, Real};
-use serde::Serialize;
+use screwgrasp::ContactModel;
+use screwgrasp::problem::LocateOut;
 
 use super::table::{num, vec3};
 use super::{Exit, Failure, Out, read_problem, shown};
@@ -26,29 +24,6 @@ pub struct Args {
     json: bool,
 }
 
-#[derive(Serialize)]
-struct AxisOut {
-    point: [Real; 3],
-    direction: [Real; 3],
-}
-
-#[derive(Serialize)]
-struct CandidateOut {
-    position: [Real; 3],
-    normal: [Real; 3],
-    push_direction: [Real; 3],
-    friction_needed: Real,
-    force_closure: bool,
-}
-
-#[derive(Serialize)]
-struct LocateOut {
-    /// `ok`, `parallel_wrenches`, `coincident_lines` or `axis_misses_object`.
-    outcome: &'static str,
-    axis: Option<AxisOut>,
-    candidates: Vec<CandidateOut>,
-}
-
 /// A contact model in words, for the explanation line.
 fn finger_model(m: &ContactModel) -> String {
     match m {
@@ -61,74 +36,16 @@ fn finger_model(m: &ContactModel) -> String {
     }
 }
 
-fn a3(v: &screwgrasp::Vector3) -> [Real; 3] {
-    [v.x, v.y, v.z]
-}
-
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let p = read_problem(&args.file)?;
     let file = shown(&args.file);
-    let Some(shape) = &p.object else {
-        return Err(Failure::Input(format!(
-            "{file}: object: locate needs the object's surface (sphere, ellipsoid, box or cylinder)"
+    let result = LocateOut::new(&p).map_err(|e| Failure::Input(format!("{file}: {e}")))?;
+    let (Some(shape), Some(first)) = (&p.object, p.grasp.contacts().first()) else {
+        return Err(Failure::Internal(format!(
+            "{file}: locate without an object"
         )));
     };
-    let cs = p.grasp.contacts();
-    if cs.len() < 2 {
-        return Err(Failure::Input(format!(
-            "{file}: contacts: locate needs the first two contacts, the file has {}",
-            cs.len()
-        )));
-    }
-    let (f1, f2) = (cs[0].normal_line(), cs[1].normal_line());
-    let finger = cs.get(2).unwrap_or(&cs[0]).model;
-    let result = match locate_third_contact(&f1, &f2, shape) {
-        Ok(third) => {
-            let candidates = third
-                .candidates
-                .iter()
-                .map(|c| {
-                    let closes = Contact::new(c.position, c.normal.into_inner(), finger)
-                        .and_then(|third| Grasp::new(vec![cs[0], cs[1], third]))
-                        .map(|g| force_closure(&g, &Settings::default()).is_force_closure)
-                        .unwrap_or(false);
-                    CandidateOut {
-                        position: a3(&c.position),
-                        normal: a3(&c.normal),
-                        push_direction: a3(&c.push_direction),
-                        friction_needed: c.friction_needed,
-                        force_closure: closes,
-                    }
-                })
-                .collect();
-            LocateOut {
-                outcome: "ok",
-                axis: Some(AxisOut {
-                    point: a3(&third.axis.point),
-                    direction: a3(&third.axis.direction),
-                }),
-                candidates,
-            }
-        }
-        Err(ThirdContactError::ParallelWrenches { .. }) => LocateOut {
-            outcome: "parallel_wrenches",
-            axis: None,
-            candidates: Vec::new(),
-        },
-        Err(ThirdContactError::CoincidentLines) => LocateOut {
-            outcome: "coincident_lines",
-            axis: None,
-            candidates: Vec::new(),
-        },
-        Err(ThirdContactError::AxisMissesObject) => LocateOut {
-            outcome: "axis_misses_object",
-            axis: bracket_axis(&f1, &f2).ok().map(|(_, a)| AxisOut {
-                point: a3(&a.point),
-                direction: a3(&a.direction),
-            }),
-            candidates: Vec::new(),
-        },
-    };
+    let finger = p.grasp.contacts().get(2).unwrap_or(first).model;
     let mut out = Out::new();
     if args.json {
         out.json(&result)?;

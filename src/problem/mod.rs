@@ -3,13 +3,21 @@
 //! `types.rs` holds the problem and its errors; [`Problem::from_json`]
 //! reads (`read.rs`): strictly, every error named by its JSON path, all of
 //! a file's errors at once. [`Problem::to_json`] and [`SolutionOut`] write
-//! (`write.rs`). Decisions where the format is silent are listed in
+//! (`write.rs`); [`AnalysisOut`] and [`LocateOut`] are the analyses of
+//! `analyze` and `locate` (`analysis.rs`). Decisions where the format is silent are listed in
 //! `read.rs` and the README.
 
+mod analysis;
 mod read;
 mod types;
 mod write;
 
+pub use analysis::{
+    AnalysisOut, AxisOut, CandidateOut, ClosedFormOut, ClosureOut, GraspMatrixOut, LocateOut,
+};
 pub use read::read_limited;
 pub use types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
-pub use write::{AnalyticOut, ContactOut, SolutionOut, SolverOut, TwistOut};
+pub use write::{
+    AgentOut, AnalyticOut, ContactOut, LimitOut, LineStatus, SolutionOut, SolverOut, TwistOut,
+    solution_line,
+};

@@ -8,7 +8,9 @@ use serde::Serialize;
 
 use super::types::{FORMAT_VERSION, Problem};
 use crate::agent::AgentLimit;
-use crate::allocate::{Allocation, AnalyticComparison, Status, compare_with_analytic};
+use crate::allocate::{
+    Allocation, AnalyticComparison, Settings, Status, allocate, compare_with_analytic,
+};
 use crate::closed_form::AnalyticError;
 use crate::contact::ContactModel;
 use crate::grasp::Grasp;
@@ -476,5 +478,86 @@ impl Problem {
             agents,
         };
         serde_json::to_value(out).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// How one line of `screwgrasp batch` output ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LineStatus {
+    /// `optimal`.
+    Optimal = 0,
+    /// `infeasible`.
+    Infeasible = 1,
+    /// `solver_failure`.
+    SolverFailure = 2,
+    /// `invalid_input`: the problem could not be read or validated.
+    Invalid = 3,
+}
+
+#[derive(Serialize)]
+struct Solved<'a> {
+    file: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<usize>,
+    #[serde(flatten)]
+    solution: SolutionOut,
+}
+
+#[derive(Serialize)]
+struct Invalid<'a> {
+    file: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<usize>,
+    status: &'static str,
+    error: String,
+}
+
+/// One line of `screwgrasp batch` output (JSON, no newline): the solution of
+/// `problem` (allocated with the default settings) with `file` and `line`
+/// (1-based, for `.jsonl` input) in front, or for a problem that could not
+/// be read (`Err`, the reason) or allocated, `"status": "invalid_input"`
+/// and `error`. The command line and the Python package's batch functions
+/// both write their lines with it.
+pub fn solution_line(
+    file: &str,
+    line: Option<usize>,
+    problem: Result<Problem, String>,
+) -> (String, LineStatus) {
+    let invalid = |error: String| {
+        let l = Invalid {
+            file,
+            line,
+            status: "invalid_input",
+            error,
+        };
+        (
+            serde_json::to_string(&l).unwrap_or_default(),
+            LineStatus::Invalid,
+        )
+    };
+    let problem = match problem {
+        Ok(p) => p,
+        Err(e) => return invalid(e),
+    };
+    match allocate(
+        &problem.grasp,
+        &problem.external,
+        &problem.task,
+        &Settings::default(),
+    ) {
+        Ok(a) => {
+            let kind = match a.status {
+                Status::Optimal(_) => LineStatus::Optimal,
+                Status::Infeasible(_) => LineStatus::Infeasible,
+                Status::SolverFailure(_) => LineStatus::SolverFailure,
+            };
+            let s = Solved {
+                file,
+                line,
+                solution: SolutionOut::new(&problem, &a),
+            };
+            (serde_json::to_string(&s).unwrap_or_default(), kind)
+        }
+        Err(e) => invalid(e.to_string()),
     }
 }

@@ -1,0 +1,287 @@
+//! The analyses behind `screwgrasp analyze` and `locate`, as data (the
+//! JSON objects those commands print with `--json`), so that the command
+//! line, the library and the Python package share one implementation.
+
+use serde::Serialize;
+
+use super::types::Problem;
+use crate::allocate::{Settings, force_closure, min_friction_for_closure};
+use crate::closed_form::{
+    FrictionBasis, ThirdContactError, bracket_axis, expand_wrench, locate_third_contact,
+};
+use crate::contact::Contact;
+use crate::error::{InputError, InputErrorKind};
+use crate::grasp::Grasp;
+use crate::math::{Real, Vector3};
+use crate::scaled::grasp_matrix;
+use crate::screw::Screw;
+
+/// The grasp matrix's numerical rank and singular values (torque rows
+/// about the contacts' centroid over the length scale: dimensionless).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GraspMatrixOut {
+    /// Singular values above 1e-9 of the largest.
+    pub rank: usize,
+    /// Largest first.
+    pub singular_values: Vec<Real>,
+    /// The torque reference: the contacts' centroid (m).
+    pub center: [Real; 3],
+    /// Torque rows are divided by this length (m).
+    pub length_scale: Real,
+}
+
+/// Force closure ([`crate::allocate::force_closure`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClosureOut {
+    /// Whether every wrench can be resisted.
+    pub is_force_closure: bool,
+    /// The internal-force margin, when closed.
+    pub margin: Option<Real>,
+}
+
+/// The §5 basis and §4 multipliers; screws as `[ω; moment about origin]`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ClosedFormOut {
+    /// `ok`, or why the §5 basis does not exist (a code).
+    pub status: &'static str,
+    /// `p`, where the three tangent planes meet (m).
+    pub tangent_point: Option<[Real; 3]>,
+    /// `ξ_i`, the lines through `p` and `p_i`.
+    pub xi: Option<Vec<[Real; 6]>>,
+    /// `η_i`.
+    pub eta: Option<Vec<[Real; 6]>>,
+    /// `Σ_i`, the sides opposite `p_i`.
+    pub sigma: Option<Vec<[Real; 6]>>,
+    /// `S_i = Π_j ∩ Π_k`.
+    pub s: Option<Vec<[Real; 6]>>,
+    /// §4: `[x_i, y_i]` of `−w_ext` over the normal lines (eq. 9).
+    pub dual_multipliers: Option<Vec<[Real; 2]>>,
+    /// Largest off-diagonal Klein form over the largest diagonal one.
+    pub biorthogonality: Option<Real>,
+    /// [`FrictionBasis::conditioning`].
+    pub conditioning: Option<Real>,
+}
+
+/// `screwgrasp analyze --json`: the grasp itself, independent of any load's
+/// optimisation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AnalysisOut {
+    /// Echoed from the problem.
+    pub name: Option<String>,
+    /// The number of contacts.
+    pub contacts: usize,
+    /// Its grasp matrix.
+    pub grasp_matrix: GraspMatrixOut,
+    /// Force closure.
+    pub force_closure: ClosureOut,
+    /// The least μ (every point and soft contact) for closure, if any up
+    /// to 1e4.
+    pub min_friction_for_closure: Option<Real>,
+    /// For three contacts: the paper's closed forms.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_form: Option<ClosedFormOut>,
+}
+
+fn screws(s: &[Screw; 3]) -> Vec<[Real; 6]> {
+    s.iter()
+        .map(|x| {
+            let v = x.to_vector6();
+            [v[0], v[1], v[2], v[3], v[4], v[5]]
+        })
+        .collect()
+}
+
+fn closed_form(p: &Problem) -> Option<ClosedFormOut> {
+    let &[a, b, c] = p.grasp.contacts() else {
+        return None;
+    };
+    let cs = [a, b, c];
+    let lines = cs.map(|c| c.normal_line());
+    let multipliers = expand_wrench(&-Screw::from(p.external), &lines)
+        .ok()
+        .map(|f| f.iter().map(|d| [d.re, d.du]).collect());
+    Some(
+        match FrictionBasis::new(cs.map(|c| c.position), cs.map(|c| c.normal)) {
+            Ok(basis) => {
+                let m = basis.klein_matrix();
+                let diag = (0..6).map(|i| m[(i, i)].abs()).fold(0.0, Real::max);
+                let off = (0..6)
+                    .flat_map(|r| (0..6).map(move |c| (r, c)))
+                    .filter(|(r, c)| r != c)
+                    .map(|(r, c)| m[(r, c)].abs())
+                    .fold(0.0, Real::max);
+                let t = basis.tangent_point;
+                ClosedFormOut {
+                    status: "ok",
+                    tangent_point: Some([t.x, t.y, t.z]),
+                    xi: Some(screws(&basis.xi)),
+                    eta: Some(screws(&basis.eta)),
+                    sigma: Some(screws(&basis.sigma)),
+                    s: Some(screws(&basis.s)),
+                    dual_multipliers: multipliers,
+                    biorthogonality: Some(off / diag),
+                    conditioning: Some(basis.conditioning),
+                }
+            }
+            Err(e) => ClosedFormOut {
+                status: e.code(),
+                tangent_point: None,
+                xi: None,
+                eta: None,
+                sigma: None,
+                s: None,
+                dual_multipliers: multipliers,
+                biorthogonality: None,
+                conditioning: None,
+            },
+        },
+    )
+}
+
+/// The axis of the Lie bracket `[F1, F2]` (§3).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisOut {
+    /// A point on it (m, object frame).
+    pub point: [Real; 3],
+    /// Its unit direction.
+    pub direction: [Real; 3],
+}
+
+/// One place where the axis meets the object's surface.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CandidateOut {
+    /// The contact point (m).
+    pub position: [Real; 3],
+    /// The inward surface normal there.
+    pub normal: [Real; 3],
+    /// The direction a push along the axis takes, into the object.
+    pub push_direction: [Real; 3],
+    /// The least μ for which that push stays in the contact's cone (the
+    /// tangent of its angle to the normal).
+    pub friction_needed: Real,
+    /// Whether the three-contact grasp with this third contact is force
+    /// closure.
+    pub force_closure: bool,
+}
+
+/// `screwgrasp locate --json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LocateOut {
+    /// `ok`, `parallel_wrenches`, `coincident_lines` or `axis_misses_object`.
+    pub outcome: &'static str,
+    /// The bracket's axis, when it has one.
+    pub axis: Option<AxisOut>,
+    /// Where it meets the surface.
+    pub candidates: Vec<CandidateOut>,
+}
+
+fn a3(v: &Vector3) -> [Real; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl AnalysisOut {
+    /// The analysis of a problem's grasp: its grasp matrix (rank and
+    /// singular values, torques about the contacts' centroid over the
+    /// length scale), force closure and its margin, the least friction for
+    /// closure, and for three contacts the paper's closed forms (§4
+    /// multipliers of the load, eq. 9; the §5 basis, eqs. 10–13).
+    pub fn new(p: &Problem) -> AnalysisOut {
+        let settings = Settings::default();
+        let gm = grasp_matrix(&p.grasp);
+        let fc = force_closure(&p.grasp, &settings);
+        AnalysisOut {
+            name: p.name.clone(),
+            contacts: p.grasp.len(),
+            grasp_matrix: GraspMatrixOut {
+                rank: gm.rank,
+                singular_values: gm.singular_values.clone(),
+                center: a3(&gm.center),
+                length_scale: gm.length,
+            },
+            force_closure: ClosureOut {
+                is_force_closure: fc.is_force_closure,
+                margin: fc.margin,
+            },
+            min_friction_for_closure: min_friction_for_closure(&p.grasp, &settings),
+            closed_form: closed_form(p),
+        }
+    }
+}
+
+impl LocateOut {
+    /// Where a third contact should go (§3): the axis of the Lie bracket
+    /// `[F1, F2]` of the first two contacts' normal lines, where it meets
+    /// the problem's `object`, and whether each resulting three-contact
+    /// grasp is force closure (the third finger with the model of the
+    /// file's third contact if it has one, else the first's). Errors:
+    /// no `object`, or fewer than two contacts.
+    pub fn new(p: &Problem) -> Result<LocateOut, InputError> {
+        let Some(shape) = &p.object else {
+            return Err(InputError::new(
+                "object",
+                InputErrorKind::NeededFor {
+                    purpose: "locate (the object's surface: a sphere, ellipsoid, box or cylinder)",
+                },
+            ));
+        };
+        let cs = p.grasp.contacts();
+        if cs.len() < 2 {
+            return Err(InputError::new(
+                "contacts",
+                InputErrorKind::NeededFor {
+                    purpose: "locate (the first two contacts)",
+                },
+            ));
+        }
+        let (f1, f2) = (cs[0].normal_line(), cs[1].normal_line());
+        let finger = cs.get(2).unwrap_or(&cs[0]).model;
+        let result = match locate_third_contact(&f1, &f2, shape) {
+            Ok(third) => {
+                let candidates = third
+                    .candidates
+                    .iter()
+                    .map(|c| {
+                        let closes = Contact::new(c.position, c.normal.into_inner(), finger)
+                            .and_then(|third| Grasp::new(vec![cs[0], cs[1], third]))
+                            .map(|g| force_closure(&g, &Settings::default()).is_force_closure)
+                            .unwrap_or(false);
+                        CandidateOut {
+                            position: a3(&c.position),
+                            normal: a3(&c.normal),
+                            push_direction: a3(&c.push_direction),
+                            friction_needed: c.friction_needed,
+                            force_closure: closes,
+                        }
+                    })
+                    .collect();
+                LocateOut {
+                    outcome: "ok",
+                    axis: Some(AxisOut {
+                        point: a3(&third.axis.point),
+                        direction: a3(&third.axis.direction),
+                    }),
+                    candidates,
+                }
+            }
+            Err(ThirdContactError::ParallelWrenches { .. }) => LocateOut {
+                outcome: "parallel_wrenches",
+                axis: None,
+                candidates: Vec::new(),
+            },
+            Err(ThirdContactError::CoincidentLines) => LocateOut {
+                outcome: "coincident_lines",
+                axis: None,
+                candidates: Vec::new(),
+            },
+            Err(ThirdContactError::AxisMissesObject) => LocateOut {
+                outcome: "axis_misses_object",
+                axis: bracket_axis(&f1, &f2).ok().map(|(_, a)| AxisOut {
+                    point: a3(&a.point),
+                    direction: a3(&a.direction),
+                }),
+                candidates: Vec::new(),
+            },
+        };
+        Ok(result)
+    }
+}
