@@ -94,6 +94,8 @@ pub mod error;
 pub mod grasp;
 pub mod math;
 pub mod problem;
+#[cfg(feature = "python")]
+mod python;
 #[doc(hidden)]
 pub mod random;
 pub mod scaled;

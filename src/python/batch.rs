@@ -1,0 +1,247 @@
+//! Many problems at once, in parallel (rayon) with the GIL released: the
+//! vectorised allocation of stacked arrays, and the batch lines of JSON
+//! problems (what `screwgrasp batch` writes, for Ray).
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyReadonlyArray2, PyReadonlyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+use super::convert::{input_error, raise, settings, task};
+use crate::allocate::{Allocation, Status, allocate};
+use crate::contact::{Contact, ContactModel};
+use crate::error::{InputError, InputErrorKind};
+use crate::grasp::Grasp;
+use crate::math::{Real, Vector3};
+use crate::problem::{Problem, solution_line};
+use crate::spatial::Wrench;
+
+/// Runs `f` on `threads` threads (rayon's global pool when None).
+fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    match threads {
+        None => Ok(f()),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string())),
+    }
+}
+
+/// An array's shape check, as an input error naming the argument.
+fn shape(field: &str, found: &[usize], expected: &[usize]) -> PyResult<()> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(input_error(&InputError::new(
+            field,
+            InputErrorKind::MatrixShape {
+                rows: expected.first().copied().unwrap_or(0),
+                cols: expected.iter().skip(1).product(),
+                found: format!("shape {found:?}, expected {expected:?}"),
+            },
+        )))
+    }
+}
+
+/// Allocates `B` grasps of `k` contacts each, in parallel: `positions` and
+/// `normals` `B × k × 3` (m; normals into the object), `friction` `B × k`
+/// (μ), `wrenches` `B × 6` (the world's force, N, and torque about the
+/// origin, N·m), every contact of `model` (`point`, `soft` with
+/// `torsional_friction` `B × k` in m, or `frictionless`). Returns a dict of
+/// stacked arrays (NaN where a grasp is not optimal) and a status per
+/// grasp; an invalid grasp raises `InputError` naming `[b].contacts[i]…`.
+#[pyfunction]
+#[pyo3(signature = (positions, normals, friction, wrenches, model = "point", torsional_friction = None, objective = "min_normal_sum", friction_margin = 0.0, path = "auto", engine = "auto", threads = None))]
+#[allow(clippy::too_many_arguments)]
+fn allocate_batch<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray3<'py, Real>,
+    normals: PyReadonlyArray3<'py, Real>,
+    friction: PyReadonlyArray2<'py, Real>,
+    wrenches: PyReadonlyArray2<'py, Real>,
+    model: &str,
+    torsional_friction: Option<PyReadonlyArray2<'py, Real>>,
+    objective: &str,
+    friction_margin: Real,
+    path: &str,
+    engine: &str,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = task(objective, friction_margin)?;
+    let s = settings(path, engine, None)?;
+    let (p, n, mu, w) = (
+        positions.as_array(),
+        normals.as_array(),
+        friction.as_array(),
+        wrenches.as_array(),
+    );
+    let (b, k) = (p.shape()[0], p.shape()[1]);
+    shape("positions", p.shape(), &[b, k, 3])?;
+    shape("normals", n.shape(), &[b, k, 3])?;
+    shape("friction", mu.shape(), &[b, k])?;
+    shape("wrenches", w.shape(), &[b, 6])?;
+    let gamma = torsional_friction.as_ref().map(|g| g.as_array());
+    match (model, &gamma) {
+        ("soft", Some(g)) => shape("torsional_friction", g.shape(), &[b, k])?,
+        ("soft", None) => {
+            return Err(raise(
+                "torsional_friction",
+                "RequiredForModel",
+                "torsional_friction: is required for soft contacts",
+            ));
+        }
+        ("point" | "frictionless", _) => {}
+        (other, _) => {
+            return Err(input_error(&InputError::new(
+                "model",
+                InputErrorKind::UnknownName {
+                    found: other.to_string(),
+                    allowed: &["frictionless", "point", "soft"],
+                },
+            )));
+        }
+    }
+    let mut problems: Vec<(Grasp, Wrench)> = Vec::with_capacity(b);
+    for g in 0..b {
+        let at = format!("[{g}]");
+        let contacts = (0..k)
+            .map(|i| {
+                let v = |a: &numpy::ndarray::ArrayView3<'_, Real>| {
+                    Vector3::new(a[(g, i, 0)], a[(g, i, 1)], a[(g, i, 2)])
+                };
+                let m = match (model, &gamma) {
+                    ("soft", Some(gm)) => ContactModel::Soft {
+                        friction: mu[(g, i)],
+                        torsional_friction: gm[(g, i)],
+                    },
+                    ("frictionless", _) => ContactModel::Frictionless,
+                    _ => ContactModel::Point {
+                        friction: mu[(g, i)],
+                    },
+                };
+                Contact::new(v(&p), v(&n), m).map_err(|e| e.within(&format!("contacts[{i}]")))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .and_then(Grasp::new)
+            .map_err(|e| input_error(&e.within(&at)))?;
+        let wrench = Wrench::new(
+            Vector3::new(w[(g, 0)], w[(g, 1)], w[(g, 2)]),
+            Vector3::new(w[(g, 3)], w[(g, 4)], w[(g, 5)]),
+        );
+        wrench
+            .validate()
+            .map_err(|e| input_error(&e.within(&format!("{at}.external_wrench"))))?;
+        problems.push((contacts, wrench));
+    }
+    let solved: Vec<Option<Allocation>> = py.detach(|| {
+        on_threads(threads, || {
+            problems
+                .par_iter()
+                .map(|(g, w)| allocate(g, w, &t, &s).ok())
+                .collect()
+        })
+    })?;
+    let nan = Real::NAN;
+    let mut forces = Array3::from_elem((b, k, 3), nan);
+    let mut tangential = Array3::from_elem((b, k, 3), nan);
+    let mut normal = Array2::from_elem((b, k), nan);
+    let mut torsion = Array2::from_elem((b, k), nan);
+    let mut usage = Array2::from_elem((b, k), nan);
+    let mut value = Array1::from_elem(b, nan);
+    let mut residual = Array1::from_elem(b, nan);
+    let mut twist = Array2::from_elem((b, 6), nan);
+    let mut iterations = Array1::from_elem(b, 0i64);
+    let mut status = Vec::with_capacity(b);
+    for (g, a) in solved.iter().enumerate() {
+        let Some(a) = a else {
+            status.push("invalid_input");
+            continue;
+        };
+        status.push(a.status.name());
+        iterations[g] = i64::from(a.solver.iterations);
+        match &a.status {
+            Status::Optimal(o) => {
+                value[g] = o.objective_value;
+                residual[g] = o.residual;
+                for (i, c) in o.contacts.iter().enumerate() {
+                    for r in 0..3 {
+                        forces[(g, i, r)] = c.force[r];
+                        tangential[(g, i, r)] = c.tangential_force[r];
+                    }
+                    normal[(g, i)] = c.normal_force;
+                    torsion[(g, i)] = c.torsion;
+                    usage[(g, i)] = c.friction_usage;
+                }
+            }
+            Status::Infeasible(c) => {
+                for r in 0..3 {
+                    twist[(g, r)] = c.twist.angular[r];
+                    twist[(g, 3 + r)] = c.twist.linear[r];
+                }
+            }
+            Status::SolverFailure(_) => {}
+        }
+    }
+    let d = PyDict::new(py);
+    d.set_item("status", status)?;
+    d.set_item("forces", forces.into_pyarray(py))?;
+    d.set_item("normal_forces", normal.into_pyarray(py))?;
+    d.set_item("tangential_forces", tangential.into_pyarray(py))?;
+    d.set_item("torsions", torsion.into_pyarray(py))?;
+    d.set_item("friction_usage", usage.into_pyarray(py))?;
+    d.set_item("objective_value", value.into_pyarray(py))?;
+    d.set_item("residual", residual.into_pyarray(py))?;
+    d.set_item("escape_twist", twist.into_pyarray(py))?;
+    d.set_item("iterations", iterations.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// The `screwgrasp batch` output line (JSON text) of each problem text, in
+/// parallel, in order: `files[i]` and `lines[i]` (1-based) are echoed as
+/// the line's `file` and `line` (defaults: `"<lines>"` and `i + 1`).
+#[pyfunction]
+#[pyo3(signature = (texts, files = None, lines = None, threads = None))]
+fn solve_lines(
+    py: Python<'_>,
+    texts: Vec<String>,
+    files: Option<Vec<String>>,
+    lines: Option<Vec<usize>>,
+    threads: Option<usize>,
+) -> PyResult<Vec<String>> {
+    for (name, len) in [
+        ("files", files.as_ref().map(Vec::len)),
+        ("lines", lines.as_ref().map(Vec::len)),
+    ] {
+        if let Some(len) = len.filter(|l| *l != texts.len()) {
+            return Err(input_error(&InputError::new(
+                name,
+                InputErrorKind::WrongLength {
+                    expected: texts.len(),
+                    found: len,
+                },
+            )));
+        }
+    }
+    py.detach(|| {
+        on_threads(threads, || {
+            texts
+                .par_iter()
+                .enumerate()
+                .map(|(i, text)| {
+                    let file = files.as_ref().map_or("<lines>", |f| f[i].as_str());
+                    let line = lines.as_ref().map_or(i + 1, |l| l[i]);
+                    let p = Problem::from_json(text).map_err(|e| e.to_string());
+                    solution_line(file, Some(line), p).0
+                })
+                .collect()
+        })
+    })
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(allocate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_lines, m)?)?;
+    Ok(())
+}

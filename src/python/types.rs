@@ -1,0 +1,687 @@
+//! The Python classes and functions that mirror the crate's API.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::convert::{
+    allocate_error, input_error, json_to_py, problem_error, settings, task, to_py, vec3,
+};
+use crate::agent::{Agent, JointModel};
+use crate::allocate::{
+    Allocation, ReusableAllocator, Settings, Status, allocate, force_closure,
+    min_friction_for_closure,
+};
+use crate::contact::{Contact, ContactModel};
+use crate::grasp::Grasp;
+use crate::math::Real;
+use crate::problem::{AnalysisOut, LocateOut, Problem, SolutionOut};
+use crate::scaled::grasp_matrix;
+
+/// One contact (object frame, SI): `position` (m), `normal` into the
+/// object (any length, normalised), the model's coefficients, and normal
+/// force bounds (N).
+#[pyclass(name = "Contact", module = "screwgrasp", frozen)]
+#[derive(Clone)]
+pub(crate) struct PyContact {
+    pub(crate) inner: Contact,
+}
+
+impl PyContact {
+    fn make(
+        position: Vec<Real>,
+        normal: Vec<Real>,
+        model: ContactModel,
+        min_normal_force: Real,
+        max_normal_force: Option<Real>,
+    ) -> PyResult<PyContact> {
+        let p = vec3(&position, "position")?;
+        let n = vec3(&normal, "normal")?;
+        let c = Contact::new(p, n, model)
+            .and_then(|c| c.with_normal_force_bounds(min_normal_force, max_normal_force))
+            .map_err(|e| input_error(&e))?;
+        Ok(PyContact { inner: c })
+    }
+}
+
+#[pymethods]
+impl PyContact {
+    /// A point contact with Coulomb friction `mu` (≥ 0).
+    #[staticmethod]
+    #[pyo3(signature = (position, normal, mu, min_normal_force = 0.0, max_normal_force = None))]
+    fn point(
+        position: Vec<Real>,
+        normal: Vec<Real>,
+        mu: Real,
+        min_normal_force: Real,
+        max_normal_force: Option<Real>,
+    ) -> PyResult<PyContact> {
+        let model = ContactModel::Point { friction: mu };
+        PyContact::make(position, normal, model, min_normal_force, max_normal_force)
+    }
+
+    /// A soft finger: Coulomb `mu` and torsional `gamma` (m; the largest
+    /// torsion is `gamma · n`), elliptic cone.
+    #[staticmethod]
+    #[pyo3(signature = (position, normal, mu, gamma, min_normal_force = 0.0, max_normal_force = None))]
+    fn soft(
+        position: Vec<Real>,
+        normal: Vec<Real>,
+        mu: Real,
+        gamma: Real,
+        min_normal_force: Real,
+        max_normal_force: Option<Real>,
+    ) -> PyResult<PyContact> {
+        let model = ContactModel::Soft {
+            friction: mu,
+            torsional_friction: gamma,
+        };
+        PyContact::make(position, normal, model, min_normal_force, max_normal_force)
+    }
+
+    /// A frictionless contact (normal force only).
+    #[staticmethod]
+    #[pyo3(signature = (position, normal, min_normal_force = 0.0, max_normal_force = None))]
+    fn frictionless(
+        position: Vec<Real>,
+        normal: Vec<Real>,
+        min_normal_force: Real,
+        max_normal_force: Option<Real>,
+    ) -> PyResult<PyContact> {
+        let model = ContactModel::Frictionless;
+        PyContact::make(position, normal, model, min_normal_force, max_normal_force)
+    }
+
+    /// The contact point (m).
+    #[getter]
+    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        self.inner.position.as_slice().to_vec().into_pyarray(py)
+    }
+
+    /// The unit inward normal.
+    #[getter]
+    fn normal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        self.inner.normal.as_slice().to_vec().into_pyarray(py)
+    }
+
+    /// `frictionless`, `point` or `soft`.
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.inner.model.name()
+    }
+
+    /// μ (0 for a frictionless contact).
+    #[getter]
+    fn mu(&self) -> Real {
+        self.inner.model.friction()
+    }
+
+    /// γ (m; 0 unless soft).
+    #[getter]
+    fn gamma(&self) -> Real {
+        self.inner.model.torsional_friction()
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.position;
+        let n = self.inner.normal;
+        format!(
+            "Contact.{}(position=[{}, {}, {}], normal=[{}, {}, {}], mu={})",
+            self.inner.model.name(),
+            p.x,
+            p.y,
+            p.z,
+            n.x,
+            n.y,
+            n.z,
+            self.inner.model.friction()
+        )
+    }
+}
+
+/// An agent (finger, arm): the contacts it owns (indices into the grasp, in
+/// the Jacobian's order) and its limits. `contact_jacobian` is `3k × m`
+/// (rows `3j..3j+2`: the velocity of its `j`-th contact point per unit
+/// joint velocity, object frame); `max_joint_torque` (N·m, or N for a
+/// prismatic joint) bounds `|Jᵀ f_a + joint_torque_bias|`.
+#[pyclass(name = "Agent", module = "screwgrasp", frozen)]
+#[derive(Clone)]
+pub(crate) struct PyAgent {
+    inner: Agent,
+}
+
+#[pymethods]
+impl PyAgent {
+    #[new]
+    #[pyo3(signature = (name, contacts, max_total_normal_force = None, contact_jacobian = None, max_joint_torque = None, joint_torque_bias = None))]
+    fn new(
+        name: String,
+        contacts: Vec<usize>,
+        max_total_normal_force: Option<Real>,
+        contact_jacobian: Option<PyReadonlyArray2<'_, Real>>,
+        max_joint_torque: Option<Vec<Real>>,
+        joint_torque_bias: Option<Vec<Real>>,
+    ) -> PyResult<PyAgent> {
+        let mut agent = Agent::new(name, contacts);
+        agent.max_total_normal_force = max_total_normal_force;
+        match contact_jacobian {
+            Some(j) => {
+                let view = j.as_array();
+                let rows: Vec<Vec<Real>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+                let mut model = JointModel::new(&rows).map_err(|e| input_error(&e))?;
+                if let Some(b) = joint_torque_bias {
+                    model = model.with_bias(b);
+                }
+                if let Some(m) = max_joint_torque {
+                    model = model.with_max_torque(m);
+                }
+                agent.joints = Some(model);
+            }
+            None if max_joint_torque.is_some() || joint_torque_bias.is_some() => {
+                return Err(super::convert::raise(
+                    "max_joint_torque",
+                    "Needs",
+                    "max_joint_torque and joint_torque_bias need contact_jacobian as well",
+                ));
+            }
+            None => {}
+        }
+        Ok(PyAgent { inner: agent })
+    }
+
+    /// Its name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+}
+
+/// A validated grasp: contacts, and optionally agents. Errors name
+/// `contacts[i].field` or `agents[a].field`.
+#[pyclass(name = "Grasp", module = "screwgrasp", frozen)]
+#[derive(Clone)]
+pub(crate) struct PyGrasp {
+    pub(crate) inner: Grasp,
+}
+
+#[pymethods]
+impl PyGrasp {
+    #[new]
+    #[pyo3(signature = (contacts, agents = None))]
+    fn new(
+        contacts: Vec<PyRef<'_, PyContact>>,
+        agents: Option<Vec<PyRef<'_, PyAgent>>>,
+    ) -> PyResult<PyGrasp> {
+        let grasp =
+            Grasp::new(contacts.iter().map(|c| c.inner).collect()).map_err(|e| input_error(&e))?;
+        let grasp = match agents {
+            Some(a) if !a.is_empty() => grasp
+                .with_agents(a.iter().map(|a| a.inner.clone()).collect())
+                .map_err(|e| input_error(&e))?,
+            _ => grasp,
+        };
+        Ok(PyGrasp { inner: grasp })
+    }
+
+    /// The contacts, in order.
+    #[getter]
+    fn contacts(&self) -> Vec<PyContact> {
+        self.inner
+            .contacts()
+            .iter()
+            .map(|c| PyContact { inner: *c })
+            .collect()
+    }
+
+    /// The agents' names, in order.
+    #[getter]
+    fn agent_names(&self) -> Vec<String> {
+        self.inner.agents().iter().map(|a| a.name.clone()).collect()
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Grasp({} contacts, {} agents)",
+            self.inner.len(),
+            self.inner.agents().len()
+        )
+    }
+}
+
+/// A numpy vector.
+type Vector<'py> = Bound<'py, PyArray1<Real>>;
+
+/// A `k × 3` array of vectors.
+fn rows3<'py>(py: Python<'py>, v: impl Iterator<Item = [Real; 3]>) -> Bound<'py, PyArray2<Real>> {
+    let flat: Vec<Real> = v.flat_map(|r| r.into_iter()).collect();
+    let k = flat.len() / 3;
+    Array2::from_shape_vec((k, 3), flat)
+        .unwrap_or_else(|_| Array2::zeros((0, 3)))
+        .into_pyarray(py)
+}
+
+/// What `allocate` found: the status, the forces as numpy arrays (object
+/// frame, N, N·m; empty unless optimal), the certificate of an infeasible
+/// problem, per-agent results, and what the solve cost.
+#[pyclass(name = "Allocation", module = "screwgrasp", frozen)]
+pub(crate) struct PyAllocation {
+    inner: Allocation,
+    agent_names: Vec<String>,
+}
+
+impl PyAllocation {
+    pub(crate) fn new(inner: Allocation, grasp: &Grasp) -> PyAllocation {
+        PyAllocation {
+            inner,
+            agent_names: grasp.agents().iter().map(|a| a.name.clone()).collect(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyAllocation {
+    /// `optimal`, `infeasible` or `solver_failure`.
+    #[getter]
+    fn status(&self) -> &'static str {
+        self.inner.status.name()
+    }
+
+    /// The objective's name.
+    #[getter]
+    fn objective(&self) -> &'static str {
+        self.inner.objective.name()
+    }
+
+    /// The objective at the optimum (N, or N² for `min_force_norm`); None
+    /// unless optimal.
+    #[getter]
+    fn objective_value(&self) -> Option<Real> {
+        self.inner.objective_value()
+    }
+
+    /// The largest component of `Σ w_i + w_ext` (N, N·m); None unless optimal.
+    #[getter]
+    fn residual(&self) -> Option<Real> {
+        self.inner.optimum().map(|o| o.residual)
+    }
+
+    /// `f_i = n_i ν_i + t_i` (N), `k × 3`.
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
+        rows3(py, self.inner.contacts().iter().map(|c| c.force.into()))
+    }
+
+    /// `n_i` (N).
+    #[getter]
+    fn normal_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        self.inner.normal_forces().into_pyarray(py)
+    }
+
+    /// `t_i` (N), `k × 3`.
+    #[getter]
+    fn tangential_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
+        rows3(
+            py,
+            self.inner
+                .contacts()
+                .iter()
+                .map(|c| c.tangential_force.into()),
+        )
+    }
+
+    /// `τ_i` (N·m) about the inward normal.
+    #[getter]
+    fn torsions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        let v: Vec<Real> = self.inner.contacts().iter().map(|c| c.torsion).collect();
+        Array1::from(v).into_pyarray(py)
+    }
+
+    /// The fraction of each contact's friction limit in use, 0 to 1.
+    #[getter]
+    fn friction_usage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        let v: Vec<Real> = self
+            .inner
+            .contacts()
+            .iter()
+            .map(|c| c.friction_usage)
+            .collect();
+        Array1::from(v).into_pyarray(py)
+    }
+
+    /// The verified certificate of an infeasible problem as `(angular,
+    /// linear)` (rad/s; m/s of the body point at the origin), else None. A
+    /// proof, not a predicted motion.
+    #[getter]
+    fn escape_twist<'py>(&self, py: Python<'py>) -> Option<(Vector<'py>, Vector<'py>)> {
+        self.inner.certificate().map(|c| {
+            (
+                c.twist.angular.as_slice().to_vec().into_pyarray(py),
+                c.twist.linear.as_slice().to_vec().into_pyarray(py),
+            )
+        })
+    }
+
+    /// The certificate's agent terms, per agent: `{"name",
+    /// "joint_velocities", "total_normal_multiplier"}`, and the limits it
+    /// leans on (`blocking`: `[(agent name, limit)]`); None unless
+    /// infeasible.
+    #[getter]
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = self.inner.certificate() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        let agents = pyo3::types::PyList::empty(py);
+        for (k, name) in self.agent_names.iter().enumerate() {
+            let a = PyDict::new(py);
+            let m = c.agents.get(k);
+            a.set_item("name", name)?;
+            a.set_item(
+                "joint_velocities",
+                m.and_then(|m| m.joint_velocities.clone()),
+            )?;
+            a.set_item(
+                "total_normal_multiplier",
+                m.and_then(|m| m.total_normal_multiplier),
+            )?;
+            agents.append(a)?;
+        }
+        d.set_item("agents", agents)?;
+        let blocking: Vec<(String, String)> = c
+            .blocking
+            .iter()
+            .map(|(a, l)| (self.agent_names[*a].clone(), l.name()))
+            .collect();
+        d.set_item("blocking", blocking)?;
+        Ok(Some(d))
+    }
+
+    /// Per agent at the optimum: `{"name", "total_normal_force",
+    /// "joint_torques", "joint_torque_usage", "active_limits"}`; empty
+    /// unless optimal.
+    #[getter]
+    fn agents<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let Some(o) = self.inner.optimum() else {
+            return Ok(Vec::new());
+        };
+        o.agents
+            .iter()
+            .zip(&self.agent_names)
+            .map(|(f, name)| {
+                let d = PyDict::new(py);
+                d.set_item("name", name)?;
+                d.set_item("total_normal_force", f.total_normal_force)?;
+                d.set_item("joint_torques", f.joint_torques.clone())?;
+                d.set_item("joint_torque_usage", f.joint_torque_usage)?;
+                let active: Vec<String> = f.active_limits.iter().map(|l| l.name()).collect();
+                d.set_item("active_limits", active)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// `{"path", "fallback", "engine", "iterations", "attempts",
+    /// "solve_time_s", "trouble"}`.
+    #[getter]
+    fn solver<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner.solver;
+        let d = PyDict::new(py);
+        d.set_item("path", s.path.name())?;
+        d.set_item("fallback", s.path.fallback().map(|f| f.code()))?;
+        d.set_item("engine", s.engine.name())?;
+        d.set_item("iterations", s.iterations)?;
+        d.set_item("attempts", s.attempts)?;
+        d.set_item("solve_time_s", s.solve_time.as_secs_f64())?;
+        d.set_item("trouble", self.inner.trouble().map(|t| t.to_string()))?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.inner.status {
+            Status::Optimal(o) => format!(
+                "Allocation(optimal, {} = {})",
+                self.inner.objective.name(),
+                o.objective_value
+            ),
+            s => format!("Allocation({s})"),
+        }
+    }
+}
+
+/// Allocates contact forces that hold the object against `wrench` (six
+/// numbers: the force the world applies, N, and its torque about the
+/// origin, N·m), minimising `objective` with friction reduced by
+/// `friction_margin`. Returns an `Allocation` (its `status` says how it
+/// ended); raises `InputError` only when it cannot start.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(name = "allocate", signature = (grasp, wrench, objective = "min_normal_sum", friction_margin = 0.0, path = "auto", engine = "auto", max_iterations = None))]
+fn py_allocate(
+    py: Python<'_>,
+    grasp: &PyGrasp,
+    wrench: Vec<Real>,
+    objective: &str,
+    friction_margin: Real,
+    path: &str,
+    engine: &str,
+    max_iterations: Option<u32>,
+) -> PyResult<PyAllocation> {
+    let w = super::convert::wrench(&wrench, "external_wrench")?;
+    let t = task(objective, friction_margin)?;
+    let s = settings(path, engine, max_iterations)?;
+    let g = &grasp.inner;
+    let a = py
+        .detach(|| allocate(g, &w, &t, &s))
+        .map_err(|e| allocate_error(&e))?;
+    Ok(PyAllocation::new(a, g))
+}
+
+/// A control loop's allocator for one grasp: kept solvers and warm starts
+/// across calls of `solve(wrench)`.
+#[pyclass(name = "ReusableAllocator", module = "screwgrasp")]
+pub(crate) struct PyReusable {
+    inner: ReusableAllocator,
+}
+
+#[pymethods]
+impl PyReusable {
+    #[new]
+    #[pyo3(signature = (grasp, objective = "min_normal_sum", friction_margin = 0.0, path = "auto", engine = "auto", max_iterations = None))]
+    fn new(
+        grasp: &PyGrasp,
+        objective: &str,
+        friction_margin: Real,
+        path: &str,
+        engine: &str,
+        max_iterations: Option<u32>,
+    ) -> PyResult<PyReusable> {
+        let t = task(objective, friction_margin)?;
+        let s = settings(path, engine, max_iterations)?;
+        let inner =
+            ReusableAllocator::new(grasp.inner.clone(), t, s).map_err(|e| allocate_error(&e))?;
+        Ok(PyReusable { inner })
+    }
+
+    /// Allocates against `wrench` (six numbers, as `allocate`).
+    fn solve(&mut self, py: Python<'_>, wrench: Vec<Real>) -> PyResult<PyAllocation> {
+        let w = super::convert::wrench(&wrench, "external_wrench")?;
+        let inner = &mut self.inner;
+        let a = py
+            .detach(|| inner.solve(&w))
+            .map_err(|e| allocate_error(&e))?;
+        Ok(PyAllocation::new(a, self.inner.grasp()))
+    }
+}
+
+/// Force closure: `(is_force_closure, margin)` (the internal-force margin,
+/// None when not closed).
+#[pyfunction]
+#[pyo3(name = "force_closure")]
+fn py_force_closure(grasp: &PyGrasp) -> (bool, Option<Real>) {
+    let fc = force_closure(&grasp.inner, &Settings::default());
+    (fc.is_force_closure, fc.margin)
+}
+
+/// The least μ (every point and soft contact) for force closure; None if
+/// none up to 1e4.
+#[pyfunction]
+#[pyo3(name = "min_friction_for_closure")]
+fn py_min_friction(grasp: &PyGrasp) -> Option<Real> {
+    min_friction_for_closure(&grasp.inner, &Settings::default())
+}
+
+/// The normalised grasp matrix (`6 × columns`, torques about the contacts'
+/// centroid over the length scale), its singular values (largest first) and
+/// numerical rank.
+#[pyfunction]
+#[pyo3(name = "grasp_matrix")]
+fn py_grasp_matrix<'py>(
+    py: Python<'py>,
+    grasp: &PyGrasp,
+) -> (
+    Bound<'py, PyArray2<Real>>,
+    Bound<'py, PyArray1<Real>>,
+    usize,
+) {
+    let gm = grasp_matrix(&grasp.inner);
+    let (r, c) = (gm.matrix.nrows(), gm.matrix.ncols());
+    let m = Array2::from_shape_fn((r, c), |(i, j)| gm.matrix[(i, j)]);
+    (
+        m.into_pyarray(py),
+        gm.singular_values.clone().into_pyarray(py),
+        gm.rank,
+    )
+}
+
+/// A format-1 problem: grasp, load, objective, friction margin, object.
+#[pyclass(name = "Problem", module = "screwgrasp", frozen)]
+pub(crate) struct PyProblem {
+    pub(crate) inner: Problem,
+}
+
+#[pymethods]
+impl PyProblem {
+    /// Reads a problem from JSON text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<PyProblem> {
+        Problem::from_json(text)
+            .map(|inner| PyProblem { inner })
+            .map_err(|e| problem_error(&e))
+    }
+
+    /// Reads a problem file.
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<PyProblem> {
+        Problem::from_file(&path)
+            .map(|inner| PyProblem { inner })
+            .map_err(|e| problem_error(&e.error))
+    }
+
+    /// A problem from its JSON object (a dict).
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<PyProblem> {
+        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
+        PyProblem::from_json(&text)
+    }
+
+    /// The problem as format-1 JSON text.
+    fn to_json(&self) -> String {
+        self.inner.to_json().to_string()
+    }
+
+    /// The problem as its JSON object (a dict).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.inner.to_json().to_string())
+    }
+
+    /// Its name, if any.
+    #[getter]
+    fn name(&self) -> Option<String> {
+        self.inner.name.clone()
+    }
+
+    /// The grasp.
+    #[getter]
+    fn grasp(&self) -> PyGrasp {
+        PyGrasp {
+            inner: self.inner.grasp.clone(),
+        }
+    }
+
+    /// The external wrench, six numbers (N; N·m about the origin).
+    #[getter]
+    fn wrench<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
+        self.inner
+            .external
+            .to_vector6()
+            .as_slice()
+            .to_vec()
+            .into_pyarray(py)
+    }
+
+    /// The objective's name.
+    #[getter]
+    fn objective(&self) -> &'static str {
+        self.inner.task.objective.name()
+    }
+
+    /// The friction margin.
+    #[getter]
+    fn friction_margin(&self) -> Real {
+        self.inner.task.friction_margin
+    }
+}
+
+/// The solution object of the format (a dict, as `screwgrasp solve --json`
+/// prints it) for `problem`, allocated with `path` and `engine`.
+#[pyfunction]
+#[pyo3(signature = (problem, path = "auto", engine = "auto"))]
+fn solve<'py>(
+    py: Python<'py>,
+    problem: &PyProblem,
+    path: &str,
+    engine: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = settings(path, engine, None)?;
+    let p = &problem.inner;
+    let a = py
+        .detach(|| allocate(&p.grasp, &p.external, &p.task, &s))
+        .map_err(|e| allocate_error(&e))?;
+    to_py(py, &SolutionOut::new(p, &a))
+}
+
+/// The analysis of `screwgrasp analyze --json` (a dict).
+#[pyfunction]
+fn analyze<'py>(py: Python<'py>, problem: &PyProblem) -> PyResult<Bound<'py, PyAny>> {
+    to_py(py, &AnalysisOut::new(&problem.inner))
+}
+
+/// The third-contact location of `screwgrasp locate --json` (a dict);
+/// raises `InputError` without an `object` or with fewer than two contacts.
+#[pyfunction]
+fn locate<'py>(py: Python<'py>, problem: &PyProblem) -> PyResult<Bound<'py, PyAny>> {
+    let out = LocateOut::new(&problem.inner).map_err(|e| input_error(&e))?;
+    to_py(py, &out)
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyContact>()?;
+    m.add_class::<PyAgent>()?;
+    m.add_class::<PyGrasp>()?;
+    m.add_class::<PyAllocation>()?;
+    m.add_class::<PyReusable>()?;
+    m.add_class::<PyProblem>()?;
+    m.add_function(wrap_pyfunction!(py_allocate, m)?)?;
+    m.add_function(wrap_pyfunction!(py_force_closure, m)?)?;
+    m.add_function(wrap_pyfunction!(py_min_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(py_grasp_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(locate, m)?)?;
+    Ok(())
+}
