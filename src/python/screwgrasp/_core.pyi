@@ -1,0 +1,211 @@
+"""Type stubs of the native module. SI units throughout (m, N, N·m); one
+object frame; wrenches are six numbers (force ; torque about the origin);
+normals point into the object; the world's wrench is balanced by the
+contacts, Σ w_i + w_ext = 0."""
+
+from os import PathLike
+from typing import Any, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Vec = Union[Sequence[float], npt.NDArray[np.float64]]
+
+class InputError(ValueError):
+    """Invalid input. ``field``: the JSON path of the offending value
+    (``contacts[2].normal``); ``kind``: what is wrong (``NotFinite``,
+    ``Negative``, ``WrongLength``, ...)."""
+
+    field: str
+    kind: str
+
+class Contact:
+    """One contact: ``position`` (m), ``normal`` into the object (any
+    length, normalised), normal-force bounds (N)."""
+
+    @staticmethod
+    def point(
+        position: Vec, normal: Vec, mu: float, min_normal_force: float = 0.0, max_normal_force: Optional[float] = None
+    ) -> Contact:
+        """Coulomb friction ``‖t‖ ≤ μ n``."""
+    @staticmethod
+    def soft(
+        position: Vec,
+        normal: Vec,
+        mu: float,
+        gamma: float,
+        min_normal_force: float = 0.0,
+        max_normal_force: Optional[float] = None,
+    ) -> Contact:
+        """Soft finger, elliptic: ``sqrt(‖t‖²/μ² + τ²/γ²) ≤ n``, γ in m."""
+    @staticmethod
+    def frictionless(
+        position: Vec, normal: Vec, min_normal_force: float = 0.0, max_normal_force: Optional[float] = None
+    ) -> Contact: ...
+    @property
+    def position(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def normal(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def model(self) -> str: ...
+    @property
+    def mu(self) -> float: ...
+    @property
+    def gamma(self) -> float: ...
+
+class Agent:
+    """A finger or robot owning ``contacts`` (indices into the grasp), with
+    an optional payload limit (Σ n ≤ max_total_normal_force, N) and joints:
+    ``contact_jacobian`` (3k × m: contact point velocities per joint
+    velocity, object frame), ``|Jᵀ f_a + joint_torque_bias| ≤
+    max_joint_torque`` (N·m, or N for prismatic joints)."""
+
+    def __init__(
+        self,
+        name: str,
+        contacts: Sequence[int],
+        max_total_normal_force: Optional[float] = None,
+        contact_jacobian: Optional[npt.NDArray[np.float64]] = None,
+        max_joint_torque: Optional[Sequence[float]] = None,
+        joint_torque_bias: Optional[Sequence[float]] = None,
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+
+class Grasp:
+    """A validated grasp; errors name ``contacts[i].field``, ``agents[a].field``."""
+
+    def __init__(self, contacts: Sequence[Contact], agents: Optional[Sequence[Agent]] = None) -> None: ...
+    @property
+    def contacts(self) -> list[Contact]: ...
+    @property
+    def agent_names(self) -> list[str]: ...
+    def __len__(self) -> int: ...
+
+class Allocation:
+    """How an allocation ended and what it found (arrays empty unless optimal)."""
+
+    @property
+    def status(self) -> str:
+        """``optimal``, ``infeasible`` or ``solver_failure``."""
+    @property
+    def objective(self) -> str: ...
+    @property
+    def objective_value(self) -> Optional[float]:
+        """N, or N² for ``min_force_norm``."""
+    @property
+    def residual(self) -> Optional[float]:
+        """Largest component of Σ w_i + w_ext (N, N·m)."""
+    @property
+    def forces(self) -> npt.NDArray[np.float64]:
+        """(k, 3) N, applied by the fingers to the object."""
+    @property
+    def normal_forces(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def tangential_forces(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def torsions(self) -> npt.NDArray[np.float64]:
+        """N·m about the inward normal."""
+    @property
+    def friction_usage(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def escape_twist(self) -> Optional[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]:
+        """(ω rad/s, v(origin) m/s): the verified certificate of infeasibility."""
+    @property
+    def certificate(self) -> Optional[dict[str, Any]]:
+        """The certificate's agent terms and the agent limits it leans on."""
+    @property
+    def agents(self) -> list[dict[str, Any]]:
+        """Per agent: total_normal_force, joint_torques, joint_torque_usage, active_limits."""
+    @property
+    def solver(self) -> dict[str, Any]:
+        """path, fallback, engine, iterations, attempts, solve_time_s, trouble."""
+
+def allocate(
+    grasp: Grasp,
+    wrench: Vec,
+    objective: str = "min_normal_sum",
+    friction_margin: float = 0.0,
+    path: str = "auto",
+    engine: str = "auto",
+    max_iterations: Optional[int] = None,
+) -> Allocation:
+    """Contact forces holding the object against ``wrench`` (what the world
+    applies), minimising ``objective`` (min_normal_sum, min_max_normal,
+    min_force_norm). ``path``: auto, screw, general; ``engine``: auto,
+    structured, clarabel."""
+
+class ReusableAllocator:
+    """A control loop's allocator: kept solvers and warm starts."""
+
+    def __init__(
+        self,
+        grasp: Grasp,
+        objective: str = "min_normal_sum",
+        friction_margin: float = 0.0,
+        path: str = "auto",
+        engine: str = "auto",
+        max_iterations: Optional[int] = None,
+    ) -> None: ...
+    def solve(self, wrench: Vec) -> Allocation: ...
+
+def force_closure(grasp: Grasp) -> tuple[bool, Optional[float]]: ...
+def min_friction_for_closure(grasp: Grasp) -> Optional[float]: ...
+def grasp_matrix(grasp: Grasp) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], int]:
+    """(6 × columns normalised matrix, singular values, rank)."""
+
+class Problem:
+    """A format-1 problem."""
+
+    @staticmethod
+    def from_json(text: str) -> Problem: ...
+    @staticmethod
+    def from_file(path: Union[str, PathLike[str]]) -> Problem: ...
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Problem: ...
+    def to_json(self) -> str: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    @property
+    def name(self) -> Optional[str]: ...
+    @property
+    def grasp(self) -> Grasp: ...
+    @property
+    def wrench(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def objective(self) -> str: ...
+    @property
+    def friction_margin(self) -> float: ...
+
+def solve(problem: Problem, path: str = "auto", engine: str = "auto") -> dict[str, Any]:
+    """The format's solution object, as ``screwgrasp solve --json``."""
+
+def analyze(problem: Problem) -> dict[str, Any]:
+    """As ``screwgrasp analyze --json``."""
+
+def locate(problem: Problem) -> dict[str, Any]:
+    """As ``screwgrasp locate --json``."""
+
+def allocate_batch(
+    positions: npt.NDArray[np.float64],
+    normals: npt.NDArray[np.float64],
+    friction: npt.NDArray[np.float64],
+    wrenches: npt.NDArray[np.float64],
+    model: str = "point",
+    torsional_friction: Optional[npt.NDArray[np.float64]] = None,
+    objective: str = "min_normal_sum",
+    friction_margin: float = 0.0,
+    path: str = "auto",
+    engine: str = "auto",
+    threads: Optional[int] = None,
+) -> dict[str, Any]:
+    """Exact shapes only; :func:`screwgrasp.allocate_batch` broadcasts."""
+
+def solve_lines(
+    texts: Sequence[str],
+    files: Optional[Sequence[str]] = None,
+    lines: Optional[Sequence[int]] = None,
+    threads: Optional[int] = None,
+) -> list[str]:
+    """``screwgrasp batch`` output lines of JSON problem texts."""

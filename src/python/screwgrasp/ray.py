@@ -1,0 +1,115 @@
+"""Batch scoring on Ray Data.
+
+Two functions for ``Dataset.map_batches`` (``batch_format="numpy"``), each
+solving its whole batch in the crate (rayon threads, the GIL released):
+
+* :func:`solve_json_batch`: rows of JSON problem texts (column ``text``,
+  optionally ``file`` and ``line``) to rows of solution lines (column
+  ``solution``), exactly the lines ``screwgrasp batch`` writes;
+* :func:`solve_array_batch`: rows of arrays (columns ``positions`` (k, 3),
+  ``normals`` (k, 3), ``friction`` (k,), ``wrench`` (6,), as Parquet
+  columns of fixed-size lists read back) to the stacked arrays of
+  :func:`screwgrasp.allocate_batch`.
+
+:func:`solve_jsonl` runs a ``.jsonl`` file of problems through Ray and writes
+the solutions in input order, the same file ``screwgrasp batch IN --out OUT``
+writes. On one machine, ``ray.init()`` (or nothing: Ray starts itself)
+uses its cores; on a cluster, ``ray.init(address="auto")`` (or
+``address="ray://head:10001"``) before calling, with screwgrasp installed on
+every node (``pip install .`` or a wheel in the runtime environment).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional
+
+import numpy as np
+
+from . import allocate_batch, solve_lines
+
+__all__ = ["read_jsonl", "solve_array_batch", "solve_json_batch", "solve_jsonl"]
+
+
+def solve_json_batch(batch: dict[str, np.ndarray], threads: Optional[int] = 1) -> dict[str, np.ndarray]:
+    """One ``map_batches`` batch of JSON problems (``text``; ``file`` and
+    ``line`` echoed when present) to ``solution`` lines. ``threads`` per
+    batch (default 1: Ray's own workers are the parallelism)."""
+    texts = [str(t) for t in batch["text"]]
+    files = [str(f) for f in batch["file"]] if "file" in batch else None
+    lines = [int(x) for x in batch["line"]] if "line" in batch else None
+    out = solve_lines(texts, files=files, lines=lines, threads=threads)
+    return {"solution": np.array(out, dtype=object)}
+
+
+def solve_array_batch(
+    batch: dict[str, np.ndarray],
+    threads: Optional[int] = 1,
+    **options: Any,
+) -> dict[str, np.ndarray]:
+    """One ``map_batches`` batch of grasps as arrays (``positions`` and
+    ``normals`` ``(B, k, 3)``, ``friction`` ``(B, k)``, ``wrench`` ``(B,
+    6)``) to the columns of :func:`screwgrasp.allocate_batch` (``status``
+    as strings). ``options`` go to it (``model``, ``objective``, ...)."""
+
+    def stack(name: str) -> np.ndarray:
+        return np.stack([np.asarray(x, dtype=np.float64) for x in batch[name]])
+
+    out = allocate_batch(
+        stack("positions"),
+        stack("normals"),
+        stack("friction"),
+        stack("wrench"),
+        threads=threads,
+        **options,
+    )
+    out["status"] = np.array(out["status"], dtype=object)
+    return out
+
+
+def read_jsonl(path: "os.PathLike[str] | str") -> Any:
+    """A Ray dataset of a ``.jsonl`` file's problems: columns ``file`` (the
+    path as given), ``line`` (1-based, blank lines skipped but counted) and
+    ``text``, as ``screwgrasp batch`` numbers them. The file is read by the
+    driver; for data that does not fit there, store ``line`` with the
+    problems (Parquet) and read them with ``ray.data`` directly."""
+    import ray.data
+
+    name = os.fspath(path)
+    rows = []
+    with open(name, encoding="utf-8") as f:
+        for i, text in enumerate(f, start=1):
+            if text.strip():
+                rows.append({"file": name, "line": i, "text": text.rstrip("\n")})
+    return ray.data.from_items(rows)
+
+
+def solve_jsonl(
+    path: "os.PathLike[str] | str",
+    out: "os.PathLike[str] | str",
+    *,
+    batch_size: int = 256,
+    concurrency: Optional[int] = None,
+) -> int:
+    """Solves every problem of the ``.jsonl`` file ``path`` on Ray and writes
+    one solution line per problem to ``out``, in input order (what
+    ``screwgrasp batch path --out out`` writes). ``concurrency`` caps the
+    number of Ray workers. Returns the number of lines written."""
+    import ray.data
+
+    ctx = ray.data.DataContext.get_current()
+    ctx.execution_options.preserve_order = True
+    ds = read_jsonl(path).map_batches(
+        solve_json_batch,
+        batch_size=batch_size,
+        batch_format="numpy",
+        concurrency=concurrency,
+    )
+    n = 0
+    with open(out, "w", encoding="utf-8") as f:
+        for batch in ds.iter_batches(batch_size=4096, batch_format="numpy"):
+            for line in batch["solution"]:
+                f.write(str(line))
+                f.write("\n")
+                n += 1
+    return n

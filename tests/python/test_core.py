@@ -1,0 +1,210 @@
+"""The package against the crate's command line, and its errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+import screwgrasp as sg
+from conftest import PROBLEMS, ROOT, untimed
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
+def test_solve_equals_the_command_line(cli, path):
+    expected = json.loads(subprocess.run([cli, "solve", "--json", path], capture_output=True, text=True, cwd=ROOT).stdout)
+    got = sg.solve(sg.read_problem(path))
+    assert untimed(got) == untimed(expected)
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
+def test_allocate_equals_solve(path):
+    p = sg.read_problem(path)
+    a = sg.allocate(p.grasp, p.wrench, objective=p.objective, friction_margin=p.friction_margin)
+    s = sg.solve(p)
+    assert a.status == s["status"]
+    if a.status == "optimal":
+        assert a.objective_value == s["objective_value"]
+        forces = np.array([c["force"] for c in s["contacts"]])
+        assert np.array_equal(a.forces, forces)
+        assert np.array_equal(a.normal_forces, [c["normal_force"] for c in s["contacts"]])
+        assert a.residual == s["residual"]
+    if a.status == "infeasible":
+        w, v = a.escape_twist
+        assert list(w) == s["escape_twist"]["angular"] and list(v) == s["escape_twist"]["linear"]
+
+
+def test_analyze_and_locate_equal_the_command_line(cli):
+    for name, command in [("tripod_sphere", "analyze"), ("locate_third_finger", "locate")]:
+        path = ROOT / "problems" / f"{name}.json"
+        expected = json.loads(subprocess.run([cli, command, "--json", path], capture_output=True, text=True, cwd=ROOT).stdout)
+        got = getattr(sg, command)(sg.read_problem(path))
+        assert got == expected
+
+
+def generated(cli, tmp_path, contacts: int, count: int) -> tuple[list[dict], list[str]]:
+    out = tmp_path / f"g{contacts}.jsonl"
+    subprocess.run([cli, "generate", "--count", str(count), "--contacts", str(contacts), "--seed", "11", out], check=True)
+    lines = out.read_text().splitlines()
+    return [json.loads(line) for line in lines], lines
+
+
+@pytest.mark.parametrize("contacts", [3, 4, 8])
+def test_batch_arrays_equal_the_command_line_batch(cli, tmp_path, contacts):
+    problems, lines = generated(cli, tmp_path, contacts, 300)
+    pos = np.array([[c["position"] for c in p["contacts"]] for p in problems])
+    nor = np.array([[c["normal"] for c in p["contacts"]] for p in problems])
+    mu = np.array([[c["friction"] for c in p["contacts"]] for p in problems])
+    w = np.array([p["external_wrench"]["force"] + p["external_wrench"].get("torque", [0, 0, 0]) for p in problems])
+    assert all(p.get("objective", "min_normal_sum") == "min_normal_sum" for p in problems)
+    r = sg.allocate_batch(pos, nor, mu, w, threads=2)
+    out = subprocess.run([cli, "batch", tmp_path / f"g{contacts}.jsonl"], capture_output=True, text=True).stdout
+    expected = [json.loads(line) for line in out.splitlines()]
+    assert len(expected) == len(problems)
+    for b, e in enumerate(expected):
+        assert r["status"][b] == e["status"]
+        if e["status"] == "optimal":
+            assert r["objective_value"][b] == e["objective_value"]
+            assert np.array_equal(r["forces"][b], [c["force"] for c in e["contacts"]])
+        else:
+            assert math.isnan(r["objective_value"][b])
+        if e["status"] == "infeasible":
+            t = e["escape_twist"]
+            assert list(r["escape_twist"][b]) == t["angular"] + t["linear"]
+    # One at a time through allocate: the same numbers.
+    for b in range(0, len(problems), 37):
+        grasp = sg.Grasp([sg.Contact.point(pos[b, i], nor[b, i], mu[b, i]) for i in range(contacts)])
+        a = sg.allocate(grasp, w[b])
+        assert a.status == r["status"][b]
+        if a.status == "optimal":
+            assert a.objective_value == r["objective_value"][b]
+    # And through solve_lines, the batch's own lines.
+    solved = sg.solve_lines(lines, files=[str(tmp_path / f"g{contacts}.jsonl")] * len(lines), lines=list(range(1, len(lines) + 1)))
+    assert [untimed(json.loads(s)) for s in solved] == [untimed(e) for e in expected]
+
+
+def test_the_batch_broadcasts_friction_and_the_load():
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(50, 5, 3))
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    r = sg.allocate_batch(0.05 * d, -d, 0.7, [0, 0, -9.81, 0, 0, 0])
+    full = sg.allocate_batch(0.05 * d, -d, np.full((50, 5), 0.7), np.tile([0, 0, -9.81, 0, 0, 0], (50, 1)))
+    assert r["status"] == full["status"]
+    assert np.array_equal(r["objective_value"], full["objective_value"], equal_nan=True)
+    assert r["forces"].shape == (50, 5, 3) and r["escape_twist"].shape == (50, 6)
+
+
+def test_soft_and_frictionless_batches_and_equilibrium():
+    rng = np.random.default_rng(5)
+    d = rng.normal(size=(40, 4, 3))
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    p = 0.05 * d
+    w = np.array([0, 0, -9.81, 0.01, 0, 0])
+    for model, gamma in [("soft", np.full((40, 4), 0.005)), ("frictionless", None)]:
+        r = sg.allocate_batch(p, -d, 0.6, w, model=model, torsional_friction=gamma)
+        for b in range(40):
+            if r["status"][b] != "optimal":
+                continue
+            f = r["forces"][b]
+            total = f.sum(axis=0) + w[:3]
+            torque = np.cross(p[b], f).sum(axis=0) + (r["torsions"][b][:, None] * -d[b]).sum(axis=0) + w[3:]
+            assert np.abs(total).max() < 1e-9 * 10 and np.abs(torque).max() < 1e-9 * 10
+
+
+def test_reusable_allocator_matches_allocate():
+    p = sg.read_problem(ROOT / "problems" / "hand_cylinder_five.json")
+    r = sg.ReusableAllocator(p.grasp, objective=p.objective)
+    for k in range(5):
+        w = p.wrench + np.array([0.3 * math.cos(k), 0.3 * math.sin(k), 0, 0, 0, 0])
+        a, b = r.solve(w), sg.allocate(p.grasp, w, objective=p.objective)
+        assert a.status == b.status == "optimal"
+        assert abs(a.objective_value - b.objective_value) <= 1e-8 * b.objective_value
+
+
+def test_agents_reach_python():
+    p = sg.read_problem(ROOT / "problems" / "two_link_pinch.json")
+    a = sg.allocate(p.grasp, p.wrench)
+    assert [x["name"] for x in a.agents] == ["left finger", "right finger"]
+    assert a.agents[0]["active_limits"] == ["joint[1]"]
+    t = sg.read_problem(ROOT / "problems" / "tripod_joint_limits.json")
+    c = sg.allocate(t.grasp, t.wrench).certificate
+    assert ("finger 1", "joint[0]") in c["blocking"]
+    # An agent built here: a payload limit below the contacts' lower bounds.
+    cs = [sg.Contact.point([x, 0, 0], [-x, 0, 0], 0.5, min_normal_force=3.0) for x in (-0.05, 0.05)]
+    g = sg.Grasp(cs, agents=[sg.Agent("hand", [0, 1], max_total_normal_force=5.0)])
+    a = sg.allocate(g, [0, 0, -1, 0, 0, 0])
+    assert a.status == "infeasible" and a.certificate["blocking"] == [("hand", "max_total_normal_force")]
+    j = np.array([[0.0, 0.1], [0.0, 0.0], [0.05, 0.0]])
+    g = sg.Grasp(cs, agents=[sg.Agent("left", [0], contact_jacobian=j, max_joint_torque=[1.0, 1.0])])
+    assert sg.allocate(g, [0, 0, -1, 0, 0, 0]).agents[0]["joint_torques"] is not None
+
+
+def test_closure_and_the_grasp_matrix():
+    p = sg.read_problem(ROOT / "problems" / "form_closure_frictionless.json")
+    closed, margin = sg.force_closure(p.grasp)
+    m, sv, rank = sg.grasp_matrix(p.grasp)
+    an = sg.analyze(p)
+    assert closed == an["force_closure"]["is_force_closure"] and margin == an["force_closure"]["margin"]
+    assert rank == an["grasp_matrix"]["rank"] == 6 and list(sv) == an["grasp_matrix"]["singular_values"]
+    assert m.shape == (6, len(p.grasp))
+    assert sg.min_friction_for_closure(p.grasp) == an["min_friction_for_closure"]
+
+
+def test_problems_round_trip_through_dicts_and_files(tmp_path):
+    for path in PROBLEMS:
+        p = sg.read_problem(path)
+        q = sg.read_problem(p.to_dict())
+        assert q.to_dict() == p.to_dict()
+        sg.write_problem(p, tmp_path / "p.json")
+        assert sg.read_problem(tmp_path / "p.json").to_json() == p.to_json()
+        sg.write_solution(sg.solve(p), tmp_path / "s.json")
+        assert json.loads((tmp_path / "s.json").read_text())["status"] in ("optimal", "infeasible")
+
+
+def field_of(call) -> str:
+    with pytest.raises(sg.InputError) as e:
+        call()
+    assert isinstance(e.value, ValueError)
+    return e.value.field
+
+
+def test_bad_inputs_raise_input_errors_naming_the_field():
+    ok = [0.05, 0, 0]
+    assert field_of(lambda: sg.Contact.point(ok, [0, 0, float("nan")], 0.5)) == "normal[2]"
+    assert field_of(lambda: sg.Contact.point(ok, [0, 0], 0.5)) == "normal"
+    assert field_of(lambda: sg.Contact.point(ok, [-1, 0, 0], -0.5)) == "friction"
+    assert field_of(lambda: sg.Contact.point([float("inf"), 0, 0], [-1, 0, 0], 0.5)).startswith("position")
+    c = sg.Contact.point(ok, [-1, 0, 0], 0.5)
+    g = sg.Grasp([c])
+    assert field_of(lambda: sg.allocate(g, [0, 0, 1])) == "external_wrench"
+    assert field_of(lambda: sg.allocate(g, [0, 0, float("nan"), 0, 0, 0])).startswith("external_wrench")
+    assert field_of(lambda: sg.allocate(g, [1, 0, 0, 0, 0, 0], objective="least")) == "objective"
+    assert field_of(lambda: sg.allocate(g, [1, 0, 0, 0, 0, 0], friction_margin=1.5)) == "friction_margin"
+    assert field_of(lambda: sg.allocate(g, [1, 0, 0, 0, 0, 0], path="screw")) == "path"
+    assert field_of(lambda: sg.Grasp([])) == "contacts"
+    assert field_of(lambda: sg.Grasp([c], agents=[sg.Agent("a", [3])])) == "agents[0].contacts[0]"
+    # Shapes of the vectorised call.
+    d = np.ones((4, 3, 3))
+    assert field_of(lambda: sg.allocate_batch(np.ones((4, 3, 2)), d, 0.5, np.zeros(6))) == "positions"
+    assert field_of(lambda: sg.allocate_batch(d, np.ones((4, 2, 3)), 0.5, np.zeros(6))) == "normals"
+    assert field_of(lambda: sg.allocate_batch(d, d, np.ones((4, 2)), np.zeros(6))) == "friction"
+    bad = d.copy()
+    bad[2, 1, 0] = np.nan
+    assert field_of(lambda: sg.allocate_batch(d, bad, 0.5, np.zeros(6))) == "[2].contacts[1].normal[0]"
+    assert field_of(lambda: sg.allocate_batch(d, -d, -0.5, np.zeros(6))) == "[0].contacts[0].friction"
+    # A problem with a rotation that is not one.
+    text = json.loads((ROOT / "problems" / "box_four_fingers.json").read_text())
+    text["object"] = {"shape": "box", "center": [0, 0, 0], "half_extents": [0.03, 0.05, 0.04], "rotation": [[1, 0, 0], [0, 2, 0], [0, 0, 1]]}
+    assert field_of(lambda: sg.read_problem(text)) == "object.rotation"
+    text["object"]["rotation"] = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]
+    assert field_of(lambda: sg.read_problem(text)) == "object.rotation"
+    assert field_of(lambda: sg.read_problem("{\"contacts\": 3}")) == "contacts"
+
+
+def test_a_solver_failure_is_a_status_not_an_exception():
+    p = sg.read_problem(ROOT / "problems" / "hand_cylinder_five.json")
+    a = sg.allocate(p.grasp, p.wrench, engine="structured", max_iterations=2)
+    assert a.status == "solver_failure" and a.solver["trouble"]

@@ -1,0 +1,121 @@
+"""A MuJoCo scene settles; its contact forces are one feasible allocation,
+so screwgrasp's optimum squeezes no more, and a scene tilted past its
+friction limit is infeasible."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+import screwgrasp as sg  # noqa: E402
+from screwgrasp.mujoco import active_contacts, grasp_from_mujoco, mujoco_contact_forces  # noqa: E402
+
+
+def scene(fingers: int, condim: int, cone: str = "elliptic") -> str:
+    """A 0.2 kg ball (radius 4 cm) resting on `fingers` fixed fingertips
+    (spheres of 1 cm) spread around it 40° below its equator."""
+    tips = []
+    for k in range(fingers):
+        a = 2 * math.pi * k / fingers
+        r, z = 0.05 * math.cos(math.radians(40)), -0.05 * math.sin(math.radians(40))
+        tips.append(
+            f'<geom type="sphere" size="0.01" pos="{r * math.cos(a):.6f} {r * math.sin(a):.6f} {z:.6f}" '
+            f'condim="{condim}" friction="0.6 0.004 0.0001"/>'
+        )
+    return f"""<mujoco>
+  <option timestep="0.001" cone="{cone}" gravity="0 0 -9.81"/>
+  <worldbody>
+    {''.join(tips)}
+    <body name="ball" pos="0 0 0.001">
+      <freejoint/>
+      <geom type="sphere" size="0.04" mass="0.2" condim="{condim}" friction="0.6 0.004 0.0001"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def settled(fingers: int, condim: int, cone: str = "elliptic"):
+    m = mujoco.MjModel.from_xml_string(scene(fingers, condim, cone))
+    d = mujoco.MjData(m)
+    for _ in range(3000):
+        mujoco.mj_step(m, d)
+    assert np.abs(d.qvel).max() < 1e-4, "the ball came to rest"
+    return m, d
+
+
+@pytest.mark.parametrize("fingers", [3, 4, 5])
+@pytest.mark.parametrize("condim", [3, 4])
+def test_mujoco_forces_bound_the_optimum(fingers, condim):
+    m, d = settled(fingers, condim)
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    assert len(grasp) == fingers == len(active_contacts(m, d, "ball"))
+    assert all(c.model == ("point" if condim == 3 else "soft") for c in grasp.contacts)
+    # Every normal points into the ball (towards its centre, up).
+    centre = d.xipos[m.body("ball").id]
+    for c in grasp.contacts:
+        assert np.dot(c.normal, centre - c.position) > 0 and c.normal[2] > 0
+    assert np.allclose(load[:3], [0, 0, -0.2 * 9.81])
+    mj = mujoco_contact_forces(m, d, "ball")
+    # MuJoCo's forces balance the load (the ball is at rest).
+    total = mj["forces"].sum(axis=0) + load[:3]
+    pos = np.array([c.position for c in grasp.contacts])
+    nus = np.array([c.normal for c in grasp.contacts])
+    torque = np.cross(pos, mj["forces"]).sum(axis=0) + (mj["torsions"][:, None] * nus).sum(axis=0) + load[3:]
+    weight = 0.2 * 9.81
+    assert np.abs(total).max() < 1e-3 * weight
+    assert np.abs(torque).max() < 1e-3 * weight * 0.04
+    # They lie in the cones MuJoCo was given (elliptic, as screwgrasp's).
+    for c, n, t, tau in zip(grasp.contacts, mj["normal_forces"], mj["tangential_forces"], mj["torsions"]):
+        demand = math.hypot(np.linalg.norm(t) / c.mu, tau / c.gamma if c.gamma > 0 else 0.0)
+        assert n > 0 and demand <= n * (1 + 1e-6)
+    a = sg.allocate(grasp, load)
+    assert a.status == "optimal"
+    assert a.objective_value <= mj["normal_forces"].sum() * (1 + 1e-9)
+    # The optimum balances the same load.
+    f = a.forces.sum(axis=0) + load[:3]
+    assert np.abs(f).max() < 1e-9 * weight
+
+
+def test_a_pyramidal_scene_is_also_bounded():
+    m, d = settled(3, 3, cone="pyramidal")
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    mj = mujoco_contact_forces(m, d, "ball")
+    a = sg.allocate(grasp, load)
+    assert a.status == "optimal" and a.objective_value <= mj["normal_forces"].sum() * (1 + 1e-9)
+
+
+def test_tilted_past_the_friction_limit_is_infeasible():
+    m, d = settled(3, 3)
+    # Gravity 85° from the vertical: holding the ball then needs a total
+    # contact force 5° above the horizontal, but the fingertips' cones
+    # (normals 40° above it, μ = 0.6: half-angle 31°) reach no lower than 9°.
+    tilt = math.radians(85)
+    m.opt.gravity[:] = [9.81 * math.sin(tilt), 0.0, -9.81 * math.cos(tilt)]
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    a = sg.allocate(grasp, load)
+    assert a.status == "infeasible" and a.escape_twist is not None
+    # And upright it holds.
+    m.opt.gravity[:] = [0.0, 0.0, -9.81]
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    assert sg.allocate(grasp, load).status == "optimal"
+
+
+def test_condim_6_warns_that_rolling_is_ignored():
+    m, d = settled(3, 6)
+    with pytest.warns(UserWarning, match="rolling"):
+        grasp, _ = grasp_from_mujoco(m, d, "ball")
+    assert all(c.model == "soft" for c in grasp.contacts)
+
+
+def test_applied_forces_join_the_load():
+    m, d = settled(3, 3)
+    b = m.body("ball").id
+    d.xfrc_applied[b] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.002]
+    _, load = grasp_from_mujoco(m, d, "ball")
+    com = d.xipos[b]
+    assert np.allclose(load[:3], [0.1, 0, -0.2 * 9.81])
+    assert np.allclose(load[3:], np.cross(com, load[:3]) + [0, 0, 0.002])

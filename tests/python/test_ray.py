@@ -1,0 +1,56 @@
+"""Ray Data: the batch functions on a local Ray with two workers give the
+same solutions as `screwgrasp batch`, line for line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+ray = pytest.importorskip("ray")
+
+import screwgrasp as sg  # noqa: E402
+import screwgrasp.ray as sgray  # noqa: E402
+from conftest import untimed  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+    yield
+    ray.shutdown()
+
+
+def test_map_batches_equals_the_command_line_batch(cli, tmp_path, local_ray):
+    problems = tmp_path / "grasps.jsonl"
+    subprocess.run([cli, "generate", "--count", "10000", "--contacts", "6", "--models", "mixed", "--seed", "3", problems], check=True)
+    expected_file = tmp_path / "batch.jsonl"
+    subprocess.run([cli, "batch", problems, "--out", expected_file], check=True, capture_output=True)
+    out = tmp_path / "ray.jsonl"
+    n = sgray.solve_jsonl(problems, out, batch_size=500, concurrency=2)
+    assert n == 10000
+    got = out.read_text().splitlines()
+    expected = expected_file.read_text().splitlines()
+    assert len(got) == len(expected)
+    for k, (a, b) in enumerate(zip(got, expected)):
+        assert untimed(json.loads(a)) == untimed(json.loads(b)), f"line {k + 1}"
+
+
+def test_array_batches_on_ray(local_ray):
+    rng = np.random.default_rng(8)
+    d = rng.normal(size=(400, 4, 3))
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    rows = [
+        {"positions": 0.05 * d[b], "normals": -d[b], "friction": np.full(4, 0.7), "wrench": np.array([0, 0, -9.81, 0, 0, 0.0])}
+        for b in range(400)
+    ]
+    ds = ray.data.from_items(rows).map_batches(sgray.solve_array_batch, batch_size=100, batch_format="numpy", concurrency=2)
+    got = ds.take_all()
+    assert len(got) == 400
+    direct = sg.allocate_batch(0.05 * d, -d, 0.7, [0, 0, -9.81, 0, 0, 0])
+    by_value = sorted(zip(direct["status"], np.nan_to_num(direct["objective_value"], nan=-1.0)))
+    from_ray = sorted((r["status"], -1.0 if np.isnan(r["objective_value"]) else r["objective_value"]) for r in got)
+    assert [s for s, _ in by_value] == [s for s, _ in from_ray]
+    assert np.array_equal([v for _, v in by_value], [v for _, v in from_ray])
