@@ -29,13 +29,20 @@ def test_map_batches_equals_the_command_line_batch(cli, tmp_path, local_ray):
     expected_file = tmp_path / "batch.jsonl"
     subprocess.run([cli, "batch", problems, "--out", expected_file], check=True, capture_output=True)
     out = tmp_path / "ray.jsonl"
-    n = sgray.solve_jsonl(problems, out, batch_size=500, concurrency=2)
+    n = sgray.solve_jsonl(problems, out, batch_size=700, block=1300, concurrency=2)
     assert n == 10000
+    # The numpy batch format gives the same lines.
+    ds = sgray.read_jsonl(problems, block=4000).map_batches(sgray.solve_json_batch, batch_size=1000, batch_format="numpy")
+    numpy_lines = [r["solution"] for r in ds.take(50)]
     got = out.read_text().splitlines()
     expected = expected_file.read_text().splitlines()
     assert len(got) == len(expected)
     for k, (a, b) in enumerate(zip(got, expected)):
         assert untimed(json.loads(a)) == untimed(json.loads(b)), f"line {k + 1}"
+    by_line = {json.loads(b)["line"]: untimed(json.loads(b)) for b in expected}
+    for line in numpy_lines:
+        s = json.loads(line)
+        assert untimed(s) == by_line[s["line"]]
 
 
 def test_array_batches_on_ray(local_ray):

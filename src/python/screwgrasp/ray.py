@@ -1,7 +1,7 @@
 """Batch scoring on Ray Data.
 
-Two functions for ``Dataset.map_batches`` (``batch_format="numpy"``), each
-solving its whole batch in the crate (rayon threads, the GIL released):
+Two functions for ``Dataset.map_batches``, each solving its whole batch in
+the crate (rayon threads, the GIL released):
 
 * :func:`solve_json_batch`: rows of JSON problem texts (column ``text``,
   optionally ``file`` and ``line``) to rows of solution lines (column
@@ -31,14 +31,32 @@ from . import allocate_batch, solve_lines
 __all__ = ["read_jsonl", "solve_array_batch", "solve_json_batch", "solve_jsonl"]
 
 
-def solve_json_batch(batch: dict[str, np.ndarray], threads: Optional[int] = 1) -> dict[str, np.ndarray]:
-    """One ``map_batches`` batch of JSON problems (``text``; ``file`` and
-    ``line`` echoed when present) to ``solution`` lines. ``threads`` per
-    batch (default 1: Ray's own workers are the parallelism)."""
-    texts = [str(t) for t in batch["text"]]
-    files = [str(f) for f in batch["file"]] if "file" in batch else None
-    lines = [int(x) for x in batch["line"]] if "line" in batch else None
-    out = solve_lines(texts, files=files, lines=lines, threads=threads)
+def solve_json_batch(batch: Any, threads: Optional[int] = 1) -> Any:
+    """One ``map_batches`` batch of JSON problems (column ``text``; ``file``
+    and ``line`` echoed when present) to ``solution`` lines. Takes and
+    returns a ``pyarrow.Table`` (``batch_format="pyarrow"``, the cheap way:
+    strings stay Arrow buffers) or a dict of numpy arrays
+    (``batch_format="numpy"``). ``threads`` per batch (default 1: Ray's own
+    workers are the parallelism)."""
+
+    def column(name: str) -> Optional[list]:
+        if hasattr(batch, "column_names"):
+            return batch.column(name).to_pylist() if name in batch.column_names else None
+        return list(batch[name]) if name in batch else None
+
+    texts = [str(t) for t in column("text") or []]
+    files = column("file")
+    lines = column("line")
+    out = solve_lines(
+        texts,
+        files=None if files is None else [str(f) for f in files],
+        lines=None if lines is None else [int(x) for x in lines],
+        threads=threads,
+    )
+    if hasattr(batch, "column_names"):
+        import pyarrow as pa
+
+        return pa.table({"solution": out})
     return {"solution": np.array(out, dtype=object)}
 
 
@@ -67,29 +85,38 @@ def solve_array_batch(
     return out
 
 
-def read_jsonl(path: "os.PathLike[str] | str") -> Any:
+def read_jsonl(path: "os.PathLike[str] | str", block: int = 2500) -> Any:
     """A Ray dataset of a ``.jsonl`` file's problems: columns ``file`` (the
     path as given), ``line`` (1-based, blank lines skipped but counted) and
-    ``text``, as ``screwgrasp batch`` numbers them. The file is read by the
+    ``text``, as ``screwgrasp batch`` numbers them, in blocks of ``block``
+    rows (the unit of parallel work). The file is read by the
     driver; for data that does not fit there, store ``line`` with the
     problems (Parquet) and read them with ``ray.data`` directly."""
+    import pyarrow as pa
     import ray.data
 
     name = os.fspath(path)
-    rows = []
+    lines, texts = [], []
     with open(name, encoding="utf-8") as f:
         for i, text in enumerate(f, start=1):
             if text.strip():
-                rows.append({"file": name, "line": i, "text": text.rstrip("\n")})
-    return ray.data.from_items(rows)
+                lines.append(i)
+                texts.append(text.rstrip("\n"))
+    # Columns, not rows of dicts (Arrow blocks are what Ray moves cheaply),
+    # in blocks of `block` rows: a block is the unit one task maps, so one
+    # block would leave every worker but one idle.
+    table = pa.table({"file": [name] * len(lines), "line": lines, "text": texts})
+    blocks = [table.slice(i, block) for i in range(0, max(len(lines), 1), block)]
+    return ray.data.from_arrow(blocks)
 
 
 def solve_jsonl(
     path: "os.PathLike[str] | str",
     out: "os.PathLike[str] | str",
     *,
-    batch_size: int = 256,
+    batch_size: int = 2500,
     concurrency: Optional[int] = None,
+    block: int = 2500,
 ) -> int:
     """Solves every problem of the ``.jsonl`` file ``path`` on Ray and writes
     one solution line per problem to ``out``, in input order (what
@@ -99,17 +126,21 @@ def solve_jsonl(
 
     ctx = ray.data.DataContext.get_current()
     ctx.execution_options.preserve_order = True
-    ds = read_jsonl(path).map_batches(
+    # One map operator that is all CPU: Ray Data's per-operator resource
+    # reservation would otherwise hold back half the CPUs of a small
+    # machine (measured on two cores: 1.1x with it, 1.5x without).
+    ctx.op_resource_reservation_enabled = False
+    ds = read_jsonl(path, block=block).map_batches(
         solve_json_batch,
         batch_size=batch_size,
-        batch_format="numpy",
+        batch_format="pyarrow",
         concurrency=concurrency,
     )
     n = 0
     with open(out, "w", encoding="utf-8") as f:
-        for batch in ds.iter_batches(batch_size=4096, batch_format="numpy"):
-            for line in batch["solution"]:
-                f.write(str(line))
+        for batch in ds.iter_batches(batch_size=None, batch_format="pyarrow"):
+            for line in batch.column("solution").to_pylist():
+                f.write(line)
                 f.write("\n")
                 n += 1
     return n
