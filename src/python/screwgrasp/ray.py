@@ -85,7 +85,7 @@ def solve_array_batch(
     return out
 
 
-def read_jsonl(path: "os.PathLike[str] | str", block: int = 2500) -> Any:
+def read_jsonl(path: "os.PathLike[str] | str", block: int = 5000) -> Any:
     """A Ray dataset of a ``.jsonl`` file's problems: columns ``file`` (the
     path as given), ``line`` (1-based, blank lines skipped but counted) and
     ``text``, as ``screwgrasp batch`` numbers them, in blocks of ``block``
@@ -114,9 +114,9 @@ def solve_jsonl(
     path: "os.PathLike[str] | str",
     out: "os.PathLike[str] | str",
     *,
-    batch_size: int = 2500,
+    batch_size: int = 5000,
     concurrency: Optional[int] = None,
-    block: int = 2500,
+    block: int = 5000,
 ) -> int:
     """Solves every problem of the ``.jsonl`` file ``path`` on Ray and writes
     one solution line per problem to ``out``, in input order (what
@@ -128,7 +128,8 @@ def solve_jsonl(
     ctx.execution_options.preserve_order = True
     # One map operator that is all CPU: Ray Data's per-operator resource
     # reservation would otherwise hold back half the CPUs of a small
-    # machine (measured on two cores: 1.1x with it, 1.5x without).
+    # machine (measured on two cores, 20 000 problems: two workers 1.1x
+    # one with it, 1.6x without).
     ctx.op_resource_reservation_enabled = False
     ds = read_jsonl(path, block=block).map_batches(
         solve_json_batch,
