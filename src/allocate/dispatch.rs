@@ -10,7 +10,7 @@ use super::formulation::Formulation;
 use super::general::contact_space::ContactSpace;
 use super::screw::layout::ScrewLayout;
 use super::screw::program::ScrewForm;
-use super::settings::{Objective, PathChoice, Settings, Task};
+use super::settings::{EngineChoice, Objective, PathChoice, Settings, Task};
 use super::solution::{
     AllocateError, Allocation, Certificate, ContactForce, Engine, Fallback, Optimum, Path,
     SolverInfo, Status,
@@ -186,6 +186,34 @@ pub(crate) fn allocation(solved: Solved, objective: Objective, path: Path) -> Al
 /// to verify), the same problem is solved once more in contact-force space.
 pub(crate) fn general(ctx: &Context<'_>, settings: &Settings) -> Solved {
     let formulation = Formulation::general(ctx);
+    if settings.engine == EngineChoice::Auto && matches!(formulation, Formulation::Wrench(_)) {
+        // Our method on both formulations before clarabel: where it does
+        // not conclude in wrench space it mostly does in contact space, to
+        // its own tolerances, while clarabel's wrench-space forces (the
+        // duals) can be 1e-7 off the optimum once polished (found by the
+        // agents' differential test, 1 in 20 000 grasps).
+        let ours = Settings {
+            engine: EngineChoice::Structured,
+            ..*settings
+        };
+        let first = solve::solve(&formulation, ctx, &ours, Ladder::Full, None);
+        if !matches!(first.run.status, Status::SolverFailure(_)) {
+            return first;
+        }
+        let contact = Formulation::Contact(ContactSpace::new(ctx));
+        let mut second = solve::solve(&contact, ctx, &ours, Ladder::Full, None);
+        add_cost(&mut second.run, &first.run);
+        if !matches!(second.run.status, Status::SolverFailure(_)) {
+            return second;
+        }
+        let clarabel = Settings {
+            engine: EngineChoice::Clarabel,
+            ..*settings
+        };
+        let mut third = general(ctx, &clarabel);
+        add_cost(&mut third.run, &second.run);
+        return third;
+    }
     let first = solve::solve(&formulation, ctx, settings, Ladder::Full, None);
     match (&first.run.status, &formulation) {
         (Status::SolverFailure(_), Formulation::Wrench(_)) => {
