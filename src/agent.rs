@@ -80,6 +80,9 @@ impl JointModel {
 
     /// The `3 × 1` block of column `joint` for the agent's `j`-th contact:
     /// the velocity of that contact point per unit joint velocity.
+    ///
+    /// # Panics
+    /// When `contact` or `joint` is out of range (as slice indexing does).
     pub fn column(&self, contact: usize, joint: usize) -> Vector3 {
         Vector3::new(
             self.jacobian[(3 * contact, joint)],
@@ -92,16 +95,23 @@ impl JointModel {
     /// joint `joint`'s Jacobian column over all the agent's contacts, the
     /// effort per newton of force along it. The scale joint efforts are
     /// measured against.
+    ///
+    /// # Panics
+    /// When `joint` is out of range.
     pub fn column_norm(&self, joint: usize) -> Real {
         self.jacobian.column(joint).norm()
     }
 
-    /// `τ = Jᵀ f_a + bias` for the agent's forces in its listed order (N).
+    /// `τ = Jᵀ f_a + bias` for the agent's forces in its listed order (N);
+    /// forces beyond the Jacobian's `k` contacts are ignored, missing ones
+    /// count as zero.
     pub fn torques(&self, forces: &[Vector3]) -> Vec<Real> {
+        let k = self.jacobian.nrows() / 3;
         (0..self.joints())
             .map(|q| {
                 forces
                     .iter()
+                    .take(k)
                     .enumerate()
                     .map(|(j, f)| self.column(j, q).dot(f))
                     .sum::<Real>()

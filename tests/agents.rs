@@ -62,7 +62,6 @@ fn reference(grasp: &Grasp, w: &Wrench, task: &Task) -> Reference {
     let k = grasp.len();
     let minmax = task.objective == Objective::MinMaxNormal;
     let n = 4 * k + usize::from(minmax);
-    let keep = 1.0 - task.friction_margin;
     let var = |i: usize, c: usize| 4 * i + c; // c: 0..3 force, 3 torsion
     let mut eq: Vec<Vec<Real>> = Vec::new();
     let mut eq_b = Vec::new();
@@ -92,14 +91,7 @@ fn reference(grasp: &Grasp, w: &Wrench, task: &Task) -> Reference {
     for (i, c) in grasp.contacts().iter().enumerate() {
         let nu = c.normal.into_inner();
         let (e1, e2) = frame(&nu);
-        let (mu, gamma) = match c.model {
-            ContactModel::Frictionless => (0.0, 0.0),
-            ContactModel::Point { friction } => (keep * friction, 0.0),
-            ContactModel::Soft {
-                friction,
-                torsional_friction,
-            } => (keep * friction, keep * torsional_friction),
-        };
+        let (mu, gamma) = common::limits(&c.model, task.friction_margin);
         let along = |d: &Vector3, scale: Real| {
             let mut row = vec![0.0; n];
             for b in 0..3 {
@@ -778,6 +770,11 @@ fn bad_agents_get_an_error_naming_the_field() {
         let (f, kind) = agent_error(&agents);
         assert_eq!(f, field, "{agents}: {kind}");
     }
+    // A Jacobian's torques of more or fewer forces than it has contacts.
+    let j = JointModel::new(&[vec![0.1], vec![0.0], vec![0.0]]).unwrap();
+    let f = Vector3::new(2.0, 0.0, 0.0);
+    assert_eq!(j.torques(&[f, f, f]), vec![0.2]);
+    assert_eq!(j.torques(&[]), vec![0.0]);
     // "agents": [] reads as no agents.
     let text = r#"{"contacts": [{"position": [0.05, 0, 0], "normal": [-1, 0, 0], "friction": 0.5}],
         "external_wrench": {"force": [1, 0, 0]}, "agents": []}"#;

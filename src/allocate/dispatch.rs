@@ -184,6 +184,8 @@ pub(crate) fn allocation(solved: Solved, objective: Objective, path: Path) -> Al
 /// space for the quadratic one; should wrench space not conclude (its
 /// unbounded directions, the escape twists, are now and then too blurred
 /// to verify), the same problem is solved once more in contact-force space.
+/// With the default engine, our method takes both formulations before
+/// clarabel takes them in the same order.
 pub(crate) fn general(ctx: &Context<'_>, settings: &Settings) -> Solved {
     let formulation = Formulation::general(ctx);
     if settings.engine == EngineChoice::Auto && matches!(formulation, Formulation::Wrench(_)) {
@@ -192,10 +194,7 @@ pub(crate) fn general(ctx: &Context<'_>, settings: &Settings) -> Solved {
         // its own tolerances, while clarabel's wrench-space forces (the
         // duals) can be 1e-7 off the optimum once polished (found by the
         // agents' differential test, 1 in 20 000 grasps).
-        let ours = Settings {
-            engine: EngineChoice::Structured,
-            ..*settings
-        };
+        let ours = settings.with_engine(EngineChoice::Structured);
         let first = solve::solve(&formulation, ctx, &ours, Ladder::Full, None);
         if !matches!(first.run.status, Status::SolverFailure(_)) {
             return first;
@@ -206,11 +205,7 @@ pub(crate) fn general(ctx: &Context<'_>, settings: &Settings) -> Solved {
         if !matches!(second.run.status, Status::SolverFailure(_)) {
             return second;
         }
-        let clarabel = Settings {
-            engine: EngineChoice::Clarabel,
-            ..*settings
-        };
-        let mut third = general(ctx, &clarabel);
+        let mut third = general(ctx, &settings.with_engine(EngineChoice::Clarabel));
         add_cost(&mut third.run, &second.run);
         return third;
     }

@@ -126,22 +126,23 @@ fn correct_with_rows(
     x: &mut [Local],
 ) {
     let k = 6 + active.len();
-    let a_of = |i: usize| {
-        let mut a = DMatrix::<Real>::zeros(k, 4);
-        a.view_mut((0, 0), (6, 4)).copy_from(&blocks[i]);
-        for (row, (coefs, _)) in active.iter().enumerate() {
-            for (j, c) in coefs {
-                if *j == i {
-                    a.row_mut(6 + row).copy_from(&c.transpose());
+    let stacked: Vec<DMatrix<Real>> = (0..blocks.len())
+        .map(|i| {
+            let mut a = DMatrix::<Real>::zeros(k, 4);
+            a.view_mut((0, 0), (6, 4)).copy_from(&blocks[i]);
+            for (row, (coefs, _)) in active.iter().enumerate() {
+                for (j, c) in coefs {
+                    if *j == i {
+                        a.row_mut(6 + row).copy_from(&c.transpose());
+                    }
                 }
             }
-        }
-        a
-    };
+            a
+        })
+        .collect();
     let mut m = DMatrix::<Real>::zeros(k, k);
-    for (i, p) in projectors.iter().enumerate() {
-        let a = a_of(i);
-        m += &a * p * a.transpose();
+    for (a, p) in stacked.iter().zip(projectors) {
+        m += a * p * a.transpose();
     }
     let reg = 1e-14 * m.trace().max(1e-300);
     for d in 0..k {
@@ -161,8 +162,8 @@ fn correct_with_rows(
         return;
     };
     let lambda = chol.solve(&target);
-    for (i, (p, v)) in projectors.iter().zip(x.iter_mut()).enumerate() {
-        let step = p * (a_of(i).transpose() * &lambda);
+    for ((a, p), v) in stacked.iter().zip(projectors).zip(x.iter_mut()) {
+        let step = p * (a.transpose() * &lambda);
         *v += Local::from_column_slice(step.as_slice());
     }
 }

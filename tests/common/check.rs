@@ -49,7 +49,7 @@ pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
 }
 
 /// `(μ', γ')`: the friction limits under the margin, from the model.
-fn limits(model: &ContactModel, margin: Real) -> (Real, Real) {
+pub fn limits(model: &ContactModel, margin: Real) -> (Real, Real) {
     let keep = 1.0 - margin;
     match *model {
         ContactModel::Frictionless => (0.0, 0.0),
