@@ -21,8 +21,9 @@
 //! [`MAX_COUPLING`]² (6×6 on the general path, up to 8×8 on the screw
 //! path), factored by nalgebra's fixed-size Cholesky. So an iteration costs
 //! time linear in the number of blocks, with no allocation: every vector
-//! lives in one workspace sized once per solve, row vectors in the
-//! four-lane chunks of `cones.rs`. The method steps in the scaled space
+//! lives in one workspace sized once per solve (its storage kept between
+//! solves on a thread, `pool.rs`), row vectors in the four-lane chunks of
+//! `cones.rs`. The method steps in the scaled space
 //! (`W⁻¹ s = W z = λ`), where the predictor needs no unscaled direction at
 //! all; the corrector's `Δs` comes from the primal rows (`Δs = −r_p − A_K
 //! Δx`), so they stay exact, and once the iterates near the optimum (or
@@ -43,6 +44,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::cones::{Chunk, LANES, Lane, Prepared, Rank1, ZERO, axpy4, dot4};
+use super::pool::Buf;
 use crate::allocate::program::{Cone, Point, Program};
 use crate::math::Real;
 
@@ -159,7 +161,7 @@ pub(crate) enum Found {
 
 /// One block's place in the workspace.
 #[derive(Clone, Copy, Debug)]
-struct BlockWork {
+pub(super) struct BlockWork {
     /// Its chunks: `chunk..chunk + chunks`.
     chunk: usize,
     chunks: usize,
@@ -193,7 +195,7 @@ impl BlockWork {
 /// One chunk's columns in the workspace: where they start in `a` and `g`
 /// (the globals', then its block's locals'), and its block's locals.
 #[derive(Clone, Copy, Debug)]
-struct ChunkCols {
+pub(super) struct ChunkCols {
     a: usize,
     x: usize,
     locals: usize,
@@ -419,31 +421,31 @@ struct Ipm<'a> {
     me: usize,
     n: usize,
     degree: usize,
-    blocks: Vec<BlockWork>,
-    chunks: Vec<Chunk>,
-    cols: Vec<ChunkCols>,
+    blocks: Buf<BlockWork>,
+    chunks: Buf<Chunk>,
+    cols: Buf<ChunkCols>,
     /// For each block row of the program, its place in the chunked row
     /// vectors (chunk · LANES + lane).
-    place: Vec<usize>,
+    place: Buf<usize>,
     /// `A_k` per block, and `G_k = W_k⁻¹ A_k`.
-    a: Vec<Lane>,
-    g: Vec<Lane>,
+    a: Buf<Lane>,
+    g: Buf<Lane>,
     /// `H_kk` factors and `X_k` per block.
-    h: Vec<Real>,
-    xk: Vec<Real>,
+    h: Buf<Real>,
+    xk: Buf<Real>,
     /// The scaling per chunk, `W` and `W⁻¹`, and `λ = W z`.
-    w: Vec<Rank1>,
-    wi: Vec<Rank1>,
-    lambda: Vec<Lane>,
-    prepared: Vec<Prepared>,
+    w: Buf<Rank1>,
+    wi: Buf<Rank1>,
+    lambda: Buf<Lane>,
+    prepared: Buf<Prepared>,
     /// The coupling system's factors: `S` (globals) and `T = Bᵀ S⁻¹ B − C`
     /// (equalities), and `B` (globals × equalities).
     ls: Coupling,
     lt: Coupling,
     b_mat: Mc,
     /// Scratch: a block's `H_ky` and `H_kk`'s diagonal.
-    hy: Vec<Real>,
-    hd: Vec<Real>,
+    hy: Buf<Real>,
+    hd: Buf<Real>,
 }
 
 /// A search direction: `Δx`, `Δζ`, the scaled `W Δz` and `W⁻¹ Δs` (the
@@ -451,48 +453,48 @@ struct Ipm<'a> {
 /// = λ ⧵ d` of its complementarity right-hand side `d`, and the unscaled
 /// `Δz`, `Δs` where needed.
 struct Step {
-    dx: Vec<Real>,
-    dzeta: Vec<Real>,
-    wdz: Vec<Lane>,
-    wds: Vec<Lane>,
-    u: Vec<Lane>,
-    dz: Vec<Lane>,
-    ds: Vec<Lane>,
+    dx: Buf<Real>,
+    dzeta: Buf<Real>,
+    wdz: Buf<Lane>,
+    wds: Buf<Lane>,
+    u: Buf<Lane>,
+    dz: Buf<Lane>,
+    ds: Buf<Lane>,
 }
 
 impl Step {
     fn zeros(n: usize, me: usize, chunks: usize) -> Step {
         Step {
-            dx: vec![0.0; n],
-            dzeta: vec![0.0; me],
-            wdz: vec![ZERO; chunks],
-            wds: vec![ZERO; chunks],
-            u: vec![ZERO; chunks],
-            dz: vec![ZERO; chunks],
-            ds: vec![ZERO; chunks],
+            dx: Buf::filled(n, 0.0),
+            dzeta: Buf::filled(me, 0.0),
+            wdz: Buf::filled(chunks, ZERO),
+            wds: Buf::filled(chunks, ZERO),
+            u: Buf::filled(chunks, ZERO),
+            dz: Buf::filled(chunks, ZERO),
+            ds: Buf::filled(chunks, ZERO),
         }
     }
 }
 
 /// Scratch vectors of one Newton solve.
 struct Scratch {
-    ax: Vec<Real>,
-    ae: Vec<Real>,
-    h: Vec<Lane>,
-    ex: Vec<Real>,
-    ee: Vec<Real>,
-    ez: Vec<Lane>,
+    ax: Buf<Real>,
+    ae: Buf<Real>,
+    h: Buf<Lane>,
+    ex: Buf<Real>,
+    ee: Buf<Real>,
+    ez: Buf<Lane>,
 }
 
 impl Scratch {
     fn new(n: usize, me: usize, chunks: usize) -> Scratch {
         Scratch {
-            ax: vec![0.0; n],
-            ae: vec![0.0; me],
-            h: vec![ZERO; chunks],
-            ex: vec![0.0; n],
-            ee: vec![0.0; me],
-            ez: vec![ZERO; chunks],
+            ax: Buf::filled(n, 0.0),
+            ae: Buf::filled(me, 0.0),
+            h: Buf::filled(chunks, ZERO),
+            ex: Buf::filled(n, 0.0),
+            ee: Buf::filled(me, 0.0),
+            ez: Buf::filled(chunks, ZERO),
         }
     }
 }
@@ -516,9 +518,9 @@ impl<'a> Ipm<'a> {
         {
             return None;
         }
-        let mut blocks = Vec::with_capacity(prog.blocks.len());
-        let mut chunks = Vec::with_capacity(prog.cones.len());
-        let mut place = Vec::with_capacity(prog.block_rows());
+        let mut blocks = Buf::empty();
+        let mut chunks = Buf::empty();
+        let mut place = Buf::empty();
         let (mut a_len, mut h_len, mut x_len) = (0, 0, 0);
         for (k, b) in prog.blocks.iter().enumerate() {
             let first = chunks.len();
@@ -563,7 +565,7 @@ impl<'a> Ipm<'a> {
             return None;
         }
         // A_k's columns, chunked, from the program's row-major blocks.
-        let mut a = vec![ZERO; a_len];
+        let mut a = Buf::filled(a_len, ZERO);
         for (b, w) in prog.blocks.iter().zip(&blocks) {
             for r in 0..b.rows {
                 let at = place[b.row + r];
@@ -578,16 +580,14 @@ impl<'a> Ipm<'a> {
             }
         }
         let most_locals = blocks.iter().map(|b| b.locals).max().unwrap_or(0);
-        let cols = blocks
-            .iter()
-            .flat_map(|b| {
-                (0..b.chunks).map(move |j| ChunkCols {
-                    a: b.a + j * b.cols(p),
-                    x: p + b.x,
-                    locals: b.locals,
-                })
+        let mut cols = Buf::empty();
+        cols.extend(blocks.iter().flat_map(|b| {
+            (0..b.chunks).map(move |j| ChunkCols {
+                a: b.a + j * b.cols(p),
+                x: p + b.x,
+                locals: b.locals,
             })
-            .collect();
+        }));
         let nchunks = chunks.len();
         Some(Ipm {
             prog,
@@ -599,25 +599,25 @@ impl<'a> Ipm<'a> {
             chunks,
             cols,
             place,
-            g: vec![ZERO; a_len],
+            g: Buf::filled(a_len, ZERO),
             a,
-            h: vec![0.0; h_len],
-            xk: vec![0.0; x_len],
-            w: vec![Rank1::IDENTITY; nchunks],
-            wi: vec![Rank1::IDENTITY; nchunks],
-            lambda: vec![ZERO; nchunks],
-            prepared: vec![Prepared::default(); nchunks],
+            h: Buf::filled(h_len, 0.0),
+            xk: Buf::filled(x_len, 0.0),
+            w: Buf::filled(nchunks, Rank1::IDENTITY),
+            wi: Buf::filled(nchunks, Rank1::IDENTITY),
+            lambda: Buf::filled(nchunks, ZERO),
+            prepared: Buf::filled(nchunks, Prepared::default()),
             ls: Coupling::EMPTY,
             lt: Coupling::EMPTY,
             b_mat: [[0.0; MAX_COUPLING]; MAX_COUPLING],
-            hy: vec![0.0; most_locals * p],
-            hd: vec![0.0; most_locals],
+            hy: Buf::filled(most_locals * p, 0.0),
+            hd: Buf::filled(most_locals, 0.0),
         })
     }
 
     /// A program-order row vector (block rows) in chunks.
-    fn chunked(&self, rows: &[Real]) -> Vec<Lane> {
-        let mut out = vec![ZERO; self.chunks.len()];
+    fn chunked(&self, rows: &[Real]) -> Buf<Lane> {
+        let mut out = Buf::filled(self.chunks.len(), ZERO);
         let flat = out.as_flattened_mut();
         for (r, at) in rows.iter().zip(&self.place) {
             flat[*at] = *r;
@@ -1102,10 +1102,10 @@ impl<'a> Ipm<'a> {
 
 /// The primal iterate and its dual: `x`, `ζ`, and the chunked `s`, `z`.
 struct Iterate {
-    x: Vec<Real>,
-    zeta: Vec<Real>,
-    s: Vec<Lane>,
-    z: Vec<Lane>,
+    x: Buf<Real>,
+    zeta: Buf<Real>,
+    s: Buf<Lane>,
+    z: Buf<Lane>,
 }
 
 impl Iterate {
@@ -1133,8 +1133,8 @@ fn start(ipm: &mut Ipm<'_>, q: &[Real], b: &[Lane], warm: Option<&Point>) -> Opt
             ipm.add_identity(&mut s, WARM_SHIFT);
             ipm.add_identity(&mut z, WARM_SHIFT);
             Iterate {
-                x: w.x.clone(),
-                zeta: w.z[..me].to_vec(),
+                x: Buf::copied(&w.x),
+                zeta: Buf::copied(&w.z[..me]),
                 s,
                 z,
             }
@@ -1145,24 +1145,26 @@ fn start(ipm: &mut Ipm<'_>, q: &[Real], b: &[Lane], warm: Option<&Point>) -> Opt
             }
             let prog = ipm.prog;
             let e = &prog.e_rhs;
-            let neg_b: Vec<Lane> = b.iter().map(|l| l.map(|v| -v)).collect();
-            let (mut x, mut zeta) = (vec![0.0; n], vec![0.0; me]);
-            if !ipm.solve_x(&vec![0.0; n], e, &neg_b, &mut x, &mut zeta) {
+            let mut neg_b = Buf::empty();
+            neg_b.extend(b.iter().map(|l| l.map(|v| -v)));
+            let (mut x, mut zeta) = (Buf::filled(n, 0.0), Buf::filled(me, 0.0));
+            if !ipm.solve_x(&Buf::filled(n, 0.0), e, &neg_b, &mut x, &mut zeta) {
                 return None;
             }
-            let mut s = vec![ZERO; nc];
+            let mut s = Buf::filled(nc, ZERO);
             ipm.mul_a(&x, &mut s);
             for (s, b) in s.iter_mut().zip(b) {
                 for k in 0..LANES {
                     s[k] = b[k] - s[k];
                 }
             }
-            let neg_q: Vec<Real> = q.iter().map(|v| -v).collect();
-            let mut xd = vec![0.0; n];
+            let mut neg_q = Buf::empty();
+            neg_q.extend(q.iter().map(|v| -v));
+            let mut xd = Buf::filled(n, 0.0);
             if !ipm.solve_x(&neg_q, e, &neg_b, &mut xd, &mut zeta) {
                 return None;
             }
-            let mut z = vec![ZERO; nc];
+            let mut z = Buf::filled(nc, ZERO);
             ipm.mul_a(&xd, &mut z);
             for (z, b) in z.iter_mut().zip(b) {
                 for k in 0..LANES {
@@ -1199,7 +1201,7 @@ pub(crate) fn solve(
         return Err(0);
     };
     let (n, me, nc) = (ipm.n, ipm.me, ipm.chunks.len());
-    let mut q = prog.q_global.clone();
+    let mut q = Buf::copied(&prog.q_global);
     q.extend_from_slice(&prog.q_local);
     let e = &prog.e_rhs;
     if !(offset.is_finite() && q.iter().chain(&prog.b).chain(e).all(|v| v.is_finite())) {
@@ -1213,8 +1215,16 @@ pub(crate) fn solve(
     let mut affine = Step::zeros(n, me, nc);
     let mut fix = Step::zeros(n, me, nc);
     let mut scratch = Scratch::new(n, me, nc);
-    let (mut rp, mut rpw, mut rhs) = (vec![ZERO; nc], vec![ZERO; nc], vec![ZERO; nc]);
-    let (mut rd, mut re, mut px) = (vec![0.0; n], vec![0.0; me], vec![0.0; n]);
+    let (mut rp, mut rpw, mut rhs) = (
+        Buf::filled(nc, ZERO),
+        Buf::filled(nc, ZERO),
+        Buf::filled(nc, ZERO),
+    );
+    let (mut rd, mut re, mut px) = (
+        Buf::filled(n, 0.0),
+        Buf::filled(me, 0.0),
+        Buf::filled(n, 0.0),
+    );
     let mut best = Real::INFINITY;
     // The best iterate that met the loose tolerances (by its worse
     // measure), in case the strict ones are out of reach.

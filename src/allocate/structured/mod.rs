@@ -4,3 +4,4 @@
 
 pub(crate) mod cones;
 pub(crate) mod method;
+mod pool;

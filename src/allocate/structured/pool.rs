@@ -1,0 +1,155 @@
+//! The method's vectors, kept between solves on the same thread.
+//!
+//! One solve of the structured method needs some fifty vectors, each
+//! sized once for its program. A [`Buf`] takes its vector from a
+//! per-thread free list and gives it back when dropped, so a thread that
+//! solves one grasp after another (a control loop, a batch worker, a
+//! planner scoring candidates) allocates only while its programs grow.
+//! Measured with callgrind on the allocator bench's grasps (instructions
+//! per `allocate`, which are repeatable where this machine's times are
+//! not): 3.9 % fewer at three contacts on the screw path, 2.5 % at eight
+//! on the general path. What a thread keeps is bounded: at most [`KEPT`]
+//! vectors of each element type, none longer than [`LONGEST`] elements.
+
+use std::cell::RefCell;
+use std::ops::{Deref, DerefMut};
+use std::thread::LocalKey;
+
+/// Vectors kept per element type and thread.
+const KEPT: usize = 64;
+
+/// Vectors longer than this (in elements) are freed, not kept.
+const LONGEST: usize = 1 << 16;
+
+/// An element type with its own per-thread free list.
+pub(crate) trait Pooled: Copy + 'static {
+    /// This type's free list.
+    fn free_list() -> &'static LocalKey<RefCell<Vec<Vec<Self>>>>;
+}
+
+macro_rules! pooled {
+    ($($list:ident: $t:ty),* $(,)?) => {$(
+        thread_local! {
+            static $list: RefCell<Vec<Vec<$t>>> = const { RefCell::new(Vec::new()) };
+        }
+        impl Pooled for $t {
+            fn free_list() -> &'static LocalKey<RefCell<Vec<Vec<Self>>>> {
+                &$list
+            }
+        }
+    )*};
+}
+
+pooled!(
+    REALS: crate::math::Real,
+    LANE_VECS: super::cones::Lane,
+    RANK1S: super::cones::Rank1,
+    PREPAREDS: super::cones::Prepared,
+    CHUNKS: super::cones::Chunk,
+    BLOCKS: super::method::BlockWork,
+    COLUMNS: super::method::ChunkCols,
+    INDICES: usize,
+);
+
+/// A vector from the free list, returned to it on drop.
+#[derive(Debug)]
+pub(crate) struct Buf<T: Pooled>(Vec<T>);
+
+impl<T: Pooled> Buf<T> {
+    /// An empty vector (with whatever capacity the free list had).
+    pub(crate) fn empty() -> Buf<T> {
+        let mut v = T::free_list()
+            .try_with(|list| list.try_borrow_mut().ok()?.pop())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        v.clear();
+        Buf(v)
+    }
+
+    /// `n` copies of `value`.
+    pub(crate) fn filled(n: usize, value: T) -> Buf<T> {
+        let mut b = Buf::empty();
+        b.0.resize(n, value);
+        b
+    }
+
+    /// A copy of `values`.
+    pub(crate) fn copied(values: &[T]) -> Buf<T> {
+        let mut b = Buf::empty();
+        b.0.extend_from_slice(values);
+        b
+    }
+}
+
+impl<T: Pooled> Drop for Buf<T> {
+    fn drop(&mut self) {
+        let v = std::mem::take(&mut self.0);
+        if v.capacity() == 0 || v.capacity() > LONGEST {
+            return;
+        }
+        // A thread being torn down has no list left: the vector is freed.
+        let _ = T::free_list().try_with(|list| {
+            if let Ok(mut list) = list.try_borrow_mut()
+                && list.len() < KEPT
+            {
+                list.push(v);
+            }
+        });
+    }
+}
+
+impl<T: Pooled> Deref for Buf<T> {
+    type Target = Vec<T>;
+    fn deref(&self) -> &Vec<T> {
+        &self.0
+    }
+}
+
+impl<T: Pooled> DerefMut for Buf<T> {
+    fn deref_mut(&mut self) -> &mut Vec<T> {
+        &mut self.0
+    }
+}
+
+impl<'b, T: Pooled> IntoIterator for &'b Buf<T> {
+    type Item = &'b T;
+    type IntoIter = std::slice::Iter<'b, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+impl<'b, T: Pooled> IntoIterator for &'b mut Buf<T> {
+    type Item = &'b mut T;
+    type IntoIter = std::slice::IterMut<'b, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter_mut()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dropped vector's storage is the next one's, cleared and refilled;
+    /// the list never holds more than it may.
+    #[test]
+    fn a_dropped_vector_is_reused_cleared() {
+        let first = Buf::<usize>::filled(100, 7);
+        let storage = first.as_ptr();
+        drop(first);
+        let second = Buf::<usize>::filled(50, 1);
+        assert_eq!(second.as_ptr(), storage);
+        assert!(second.iter().all(|&v| v == 1) && second.len() == 50);
+        let many: Vec<Buf<usize>> = (0..2 * KEPT).map(|_| Buf::filled(3, 0)).collect();
+        drop(many);
+        let kept = usize::free_list().with(|l| l.borrow().len());
+        assert!(kept <= KEPT, "{kept}");
+        let huge = Buf::<usize>::filled(LONGEST + 1, 0);
+        let storage = huge.as_ptr();
+        drop(huge);
+        let after = usize::free_list().with(|l| l.borrow().iter().any(|v| v.as_ptr() == storage));
+        assert!(!after, "a vector past LONGEST is freed");
+    }
+}
