@@ -27,18 +27,21 @@ pub(crate) trait Pooled: Copy + 'static {
     fn free_list() -> &'static LocalKey<RefCell<Vec<Vec<Self>>>>;
 }
 
+/// Gives each listed element type its own per-thread free list.
 macro_rules! pooled {
     ($($list:ident: $t:ty),* $(,)?) => {$(
         thread_local! {
-            static $list: RefCell<Vec<Vec<$t>>> = const { RefCell::new(Vec::new()) };
+            static $list: std::cell::RefCell<Vec<Vec<$t>>> =
+                const { std::cell::RefCell::new(Vec::new()) };
         }
-        impl Pooled for $t {
-            fn free_list() -> &'static LocalKey<RefCell<Vec<Vec<Self>>>> {
+        impl $crate::allocate::structured::pool::Pooled for $t {
+            fn free_list() -> &'static std::thread::LocalKey<std::cell::RefCell<Vec<Vec<Self>>>> {
                 &$list
             }
         }
     )*};
 }
+pub(super) use pooled;
 
 pooled!(
     REALS: crate::math::Real,
@@ -46,8 +49,6 @@ pooled!(
     RANK1S: super::cones::Rank1,
     PREPAREDS: super::cones::Prepared,
     CHUNKS: super::cones::Chunk,
-    BLOCKS: super::method::BlockWork,
-    COLUMNS: super::method::ChunkCols,
     INDICES: usize,
 );
 
