@@ -123,8 +123,8 @@ type Vc = [Real; MAX_COUPLING];
 /// globals, at most [`MAX_COUPLING`]), so that the column kernels over
 /// the globals are compiled for each count: their loops then unroll and
 /// lose their bounds checks. Measured with callgrind on the allocator
-/// bench's grasps: 11 % fewer instructions per allocation at eight
-/// contacts (six globals), 6 % at three on the screw path (three).
+/// bench's grasps: 4.7 % fewer instructions per allocation at eight
+/// contacts (six globals), 2.7 % at three on the screw path (three).
 macro_rules! with_globals {
     ($p:expr, $P:ident => $body:expr) => {
         match $p {
