@@ -120,9 +120,10 @@ type Mc = [[Real; MAX_COUPLING]; MAX_COUPLING];
 type Vc = [Real; MAX_COUPLING];
 
 /// Runs `$body` with `$P` a constant equal to `$p` (the program's
-/// globals, at most [`MAX_COUPLING`]), so that the column kernels over
-/// the globals are compiled for each count: their loops then unroll and
-/// lose their bounds checks. Measured with callgrind on the allocator
+/// globals, or a coupling factor's dimension; at most [`MAX_COUPLING`]),
+/// so that the column kernels over the globals and the coupling solves
+/// are compiled for each count: their loops then unroll and lose their
+/// bounds checks. Measured with callgrind on the allocator
 /// bench's grasps: 4.7 % fewer instructions per allocation at eight
 /// contacts (six globals), 2.7 % at three on the screw path (three).
 macro_rules! with_globals {
@@ -272,12 +273,11 @@ fn dot(a: &[Real], b: &[Real]) -> Real {
 
 /// `‖a‖∞`, NaN if any entry is NaN.
 fn amax(a: &[Real]) -> Real {
+    // Once `m` is NaN neither test holds, so it stays NaN: one compare
+    // per entry, which the compiler makes branch-free.
     a.iter().fold(0.0, |m: Real, v| {
-        if v.is_nan() || m.is_nan() {
-            Real::NAN
-        } else {
-            m.max(v.abs())
-        }
+        let v = v.abs();
+        if v > m || v.is_nan() { v } else { m }
     })
 }
 
@@ -405,8 +405,14 @@ impl Coupling {
     }
 
     fn try_factor(&mut self, m: &Mc, shift: Real) -> bool {
-        let (l, dim) = (&mut self.l, self.dim);
-        for i in 0..dim {
+        with_globals!(self.dim, D => self.try_factor_with::<D>(m, shift))
+    }
+
+    /// [`Coupling::try_factor`] of dimension `D`.
+    #[inline(always)]
+    fn try_factor_with<const D: usize>(&mut self, m: &Mc, shift: Real) -> bool {
+        let l = &mut self.l;
+        for i in 0..D {
             for j in 0..=i {
                 let mut v = m[i][j];
                 for k in 0..j {
@@ -428,17 +434,23 @@ impl Coupling {
 
     /// In place: `x = M⁻¹ b` over the first `dim` entries.
     fn solve(&self, b: &mut Vc) {
-        let (l, n) = (&self.l, self.dim);
-        for i in 0..n {
+        with_globals!(self.dim, D => self.solve_with::<D>(b))
+    }
+
+    /// [`Coupling::solve`] of dimension `D`.
+    #[inline(always)]
+    fn solve_with<const D: usize>(&self, b: &mut Vc) {
+        let l = &self.l;
+        for i in 0..D {
             let mut v = b[i];
             for k in 0..i {
                 v -= l[i][k] * b[k];
             }
             b[i] = v * l[i][i];
         }
-        for i in (0..n).rev() {
+        for i in (0..D).rev() {
             let mut v = b[i];
-            for k in i + 1..n {
+            for k in i + 1..D {
                 v -= l[k][i] * b[k];
             }
             b[i] = v * l[i][i];
@@ -472,6 +484,8 @@ struct Ipm<'a> {
     me: usize,
     n: usize,
     degree: usize,
+    /// Whether `P` has a nonzero entry (else `P x` is zero).
+    quadratic: bool,
     blocks: Buf<BlockWork>,
     chunks: Buf<Chunk>,
     cols: Buf<ChunkCols>,
@@ -646,6 +660,7 @@ impl<'a> Ipm<'a> {
             me,
             n: prog.variables(),
             degree,
+            quadratic: prog.is_quadratic(),
             blocks,
             chunks,
             cols,
@@ -779,6 +794,10 @@ impl<'a> Ipm<'a> {
 
     /// `out = P x` (variables).
     fn mul_p(&self, x: &[Real], out: &mut [Real]) {
+        if !self.quadratic {
+            out.fill(0.0);
+            return;
+        }
         let p = self.p;
         for i in 0..p {
             out[i] = dot(&self.prog.p_global.values[i * p..(i + 1) * p], &x[..p]);
