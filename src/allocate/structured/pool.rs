@@ -9,7 +9,7 @@
 //! per `allocate`, which are repeatable where this machine's times are
 //! not): 3.9 % fewer at three contacts on the screw path, 2.5 % at eight
 //! on the general path. What a thread keeps is bounded: at most [`KEPT`]
-//! vectors of each element type, none longer than [`LONGEST`] elements.
+//! vectors of each element type, none larger than [`LARGEST`] bytes.
 
 use std::cell::RefCell;
 use std::ops::{Deref, DerefMut};
@@ -18,8 +18,10 @@ use std::thread::LocalKey;
 /// Vectors kept per element type and thread.
 const KEPT: usize = 64;
 
-/// Vectors longer than this (in elements) are freed, not kept.
-const LONGEST: usize = 1 << 16;
+/// Vectors larger than this (in bytes of capacity, 256 KiB: a program of
+/// a few thousand contacts) are freed, not kept, so that what a thread
+/// keeps stays a few megabytes whatever it solved.
+const LARGEST: usize = 1 << 18;
 
 /// An element type with its own per-thread free list.
 pub(crate) trait Pooled: Copy + 'static {
@@ -86,7 +88,7 @@ impl<T: Pooled> Buf<T> {
 impl<T: Pooled> Drop for Buf<T> {
     fn drop(&mut self) {
         let v = std::mem::take(&mut self.0);
-        if v.capacity() == 0 || v.capacity() > LONGEST {
+        if v.capacity() == 0 || v.capacity() * std::mem::size_of::<T>() > LARGEST {
             return;
         }
         // A thread being torn down has no list left: the vector is freed.
@@ -147,10 +149,10 @@ mod tests {
         drop(many);
         let kept = usize::free_list().with(|l| l.borrow().len());
         assert!(kept <= KEPT, "{kept}");
-        let huge = Buf::<usize>::filled(LONGEST + 1, 0);
+        let huge = Buf::<usize>::filled(LARGEST / std::mem::size_of::<usize>() + 1, 0);
         let storage = huge.as_ptr();
         drop(huge);
         let after = usize::free_list().with(|l| l.borrow().iter().any(|v| v.as_ptr() == storage));
-        assert!(!after, "a vector past LONGEST is freed");
+        assert!(!after, "a vector past LARGEST is freed");
     }
 }
