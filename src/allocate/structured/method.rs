@@ -128,39 +128,14 @@ type Vc = [Real; MAX_COUPLING];
 /// contacts (six globals), 2.7 % at three on the screw path (three).
 macro_rules! with_globals {
     ($p:expr, $P:ident => $body:expr) => {
+        with_globals!(@arms $p, $P => $body; 0 1 2 3 4 5 6 7)
+    };
+    (@arms $p:expr, $P:ident => $body:expr; $($n:literal)*) => {
         match $p {
-            0 => {
-                const $P: usize = 0;
+            $($n => {
+                const $P: usize = $n;
                 $body
-            }
-            1 => {
-                const $P: usize = 1;
-                $body
-            }
-            2 => {
-                const $P: usize = 2;
-                $body
-            }
-            3 => {
-                const $P: usize = 3;
-                $body
-            }
-            4 => {
-                const $P: usize = 4;
-                $body
-            }
-            5 => {
-                const $P: usize = 5;
-                $body
-            }
-            6 => {
-                const $P: usize = 6;
-                $body
-            }
-            7 => {
-                const $P: usize = 7;
-                $body
-            }
+            })*
             _ => {
                 const $P: usize = MAX_COUPLING;
                 $body
