@@ -28,6 +28,8 @@
 //! contacts on a 5 cm sphere, μ in [0.4, 0.8] (0.05 to 0.3 for the
 //! infeasible ones), a 10 N load with a small torque). `python3
 //! benches/medians.py` prints the medians and ratios afterwards.
+//! `ALLOCATOR_GROUPS=three_contact,scaling` runs only those groups
+//! (setup included; criterion's filter skips only the measuring).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
@@ -108,6 +110,15 @@ fn bench_baseline(
     });
 }
 
+/// Whether the group `name` runs: all of them, unless `ALLOCATOR_GROUPS`
+/// lists some (comma-separated, e.g. `three_contact,scaling`). Criterion's
+/// own filter only skips the measuring: every group's setup (the large
+/// grasps, the seeded infeasible ones, the agents' fingers) would still
+/// take minutes before the first filtered benchmark ran.
+fn wanted(name: &str) -> bool {
+    std::env::var("ALLOCATOR_GROUPS").map_or(true, |g| g.split(',').any(|x| x.trim() == name))
+}
+
 fn configure(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
     let mut g = c.benchmark_group("allocator");
     g.warm_up_time(Duration::from_secs(1));
@@ -116,6 +127,9 @@ fn configure(c: &mut Criterion) -> criterion::BenchmarkGroup<'_, criterion::meas
 }
 
 fn scaling(c: &mut Criterion) {
+    if !wanted("scaling") {
+        return;
+    }
     let mut g = configure(c);
     for n in [3usize, 4, 8, 16, 32, 64] {
         let ps = problems(n);
@@ -134,6 +148,9 @@ fn scaling(c: &mut Criterion) {
 }
 
 fn three_contact(c: &mut Criterion) {
+    if !wanted("three_contact") {
+        return;
+    }
     let mut g = configure(c);
     let ps = problems(3);
     let screw = Settings::default().with_path(PathChoice::Screw);
@@ -161,6 +178,9 @@ fn three_contact(c: &mut Criterion) {
 /// from clarabel's certificate (`clarabel`, as before the method had
 /// them).
 fn infeasible(c: &mut Criterion) {
+    if !wanted("infeasible") {
+        return;
+    }
     let mut g = configure(c);
     for n in [3usize, 8] {
         let is_infeasible =
@@ -181,6 +201,9 @@ fn infeasible(c: &mut Criterion) {
 }
 
 fn reusable(c: &mut Criterion) {
+    if !wanted("reusable") {
+        return;
+    }
     let mut g = configure(c);
     for n in [3usize, 8, 32] {
         let ps = problems(n);
@@ -238,6 +261,9 @@ fn reusable(c: &mut Criterion) {
 /// (`--engine structured`) solves the whole program from the last
 /// cycle's point; `fresh` allocates each cycle afresh.
 fn reusable_swinging(c: &mut Criterion) {
+    if !wanted("reusable_swinging") {
+        return;
+    }
     let mut g = c.benchmark_group("allocator");
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));
@@ -290,6 +316,9 @@ fn reusable_swinging(c: &mut Criterion) {
 
 /// Large grasps, 125 to 1000 mixed contacts: time should stay linear.
 fn large(c: &mut Criterion) {
+    if !wanted("large") {
+        return;
+    }
     let mut g = c.benchmark_group("allocator");
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));
@@ -370,6 +399,9 @@ fn with_fingers(grasp: &Grasp, w: &Wrench, factor: f64, seed: u64) -> Option<Gra
 /// do not bind (three times the efforts needed) and with one that binds
 /// (0.9 times), fresh and in a control loop.
 fn agents(c: &mut Criterion) {
+    if !wanted("agents") {
+        return;
+    }
     let mut g = configure(c);
     for n in [3usize, 8, 32] {
         let ps = problems(n);

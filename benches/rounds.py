@@ -13,6 +13,7 @@ alternation, with the median taken, are not.
     git worktree add /tmp/old REV && (cd /tmp/old && \\
         CARGO_TARGET_DIR=/tmp/old-target cargo bench --bench allocator --no-run)
     python3 benches/rounds.py --rounds 3 --filter 'three_contact|scaling' \\
+        --groups three_contact,scaling \\
         /tmp/old-target/release/deps/allocator-HASH target/release/deps/allocator-HASH
 
 Each build writes criterion's estimates under its own directory
@@ -45,6 +46,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--filter", default="")
+    ap.add_argument("--groups", default="",
+                    help="ALLOCATOR_GROUPS for the bench: only these groups' setup runs")
     ap.add_argument("--measurement-time", default="2")
     ap.add_argument("binaries", nargs="+")
     a = ap.parse_args()
@@ -54,6 +57,8 @@ def main():
             root = pathlib.Path("target/rounds") / str(k)
             shutil.rmtree(root / "criterion", ignore_errors=True)
             env = dict(os.environ, CARGO_TARGET_DIR=str(root.resolve()))
+            if a.groups:
+                env["ALLOCATOR_GROUPS"] = a.groups
             cmd = [binary, "--bench", a.filter, "--measurement-time",
                    a.measurement_time, "--warm-up-time", "0.5"]
             subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
