@@ -461,6 +461,10 @@ struct Ipm<'a> {
     degree: usize,
     /// Whether `P` has a nonzero entry (else `P x` is zero).
     quadratic: bool,
+    /// Whether the coupling system is `S` alone: no equalities and no
+    /// block with locals (the screw path's programs), so that factoring
+    /// and solving skip the elimination of blocks and equalities.
+    globals_only: bool,
     blocks: Buf<BlockWork>,
     chunks: Buf<Chunk>,
     cols: Buf<ChunkCols>,
@@ -636,6 +640,7 @@ impl<'a> Ipm<'a> {
             n: prog.variables(),
             degree,
             quadratic: prog.is_quadratic(),
+            globals_only: me == 0 && most_locals == 0,
             blocks,
             chunks,
             cols,
@@ -828,17 +833,21 @@ impl<'a> Ipm<'a> {
         let (p, me) = (self.p, self.me);
         // S, C (lower triangles) and B, accumulated in plain arrays.
         let mut sm = [[0.0; MAX_COUPLING]; MAX_COUPLING];
-        let mut cm = [[0.0; MAX_COUPLING]; MAX_COUPLING];
-        let mut bm = [[0.0; MAX_COUPLING]; MAX_COUPLING];
         for i in 0..p {
             sm[i][..p].copy_from_slice(&self.prog.p_global.values[i * p..(i + 1) * p]);
         }
+        with_globals!(p, P => self.scale_columns::<P>(&mut sm));
+        if self.globals_only {
+            self.lt.dim = 0;
+            return self.ls.factor(&sm, p);
+        }
+        let mut cm = [[0.0; MAX_COUPLING]; MAX_COUPLING];
+        let mut bm = [[0.0; MAX_COUPLING]; MAX_COUPLING];
         for eq in 0..me {
             for j in 0..p {
                 bm[j][eq] = self.prog.e_global.values[eq * p + j];
             }
         }
-        with_globals!(p, P => self.scale_columns::<P>(&mut sm));
         for bi in 0..self.blocks.len() {
             let b = self.blocks[bi];
             let nl = b.locals;
@@ -960,6 +969,11 @@ impl<'a> Ipm<'a> {
         dx: &mut [Real],
         dzeta: &mut [Real],
     ) -> bool {
+        if self.globals_only {
+            // S Δy = a_x − Gᵀ h, and nothing else.
+            with_globals!(self.p, P => self.solve_globals::<P>(ax, h, dx));
+            return true;
+        }
         let (p, me) = (self.p, self.me);
         let (ls, lt) = (&self.ls, &self.lt);
         // g = a_x − Gᵀ h, t_k = H_kk⁻¹ g_k (in dx), and the coupling
@@ -1023,6 +1037,26 @@ impl<'a> Ipm<'a> {
             }
         }
         true
+    }
+
+    /// [`Ipm::solve_x`] of a program of `P` globals only: `Δx = S⁻¹ (a_x −
+    /// Gᵀ h)`, with no copies through run-time-sized slices.
+    #[inline(always)]
+    fn solve_globals<const P: usize>(&self, ax: &[Real], h: &[Lane], dx: &mut [Real]) {
+        let mut ry = [0.0; MAX_COUPLING];
+        ry[..P].copy_from_slice(&ax[..P]);
+        let mut acc = [0.0; P];
+        for (cc, hk) in self.cols.iter().zip(h) {
+            let cy = &self.g[cc.a..cc.a + P];
+            for j in 0..P {
+                acc[j] += dot4(&cy[j], hk);
+            }
+        }
+        for j in 0..P {
+            ry[j] -= acc[j];
+        }
+        self.ls.solve(&mut ry);
+        dx[..P].copy_from_slice(&ry[..P]);
     }
 
     /// `r_y −= G_yᵀ h` (globals) and `x_l −= G_lᵀ h` (each block's
