@@ -463,7 +463,9 @@ struct Ipm<'a> {
     quadratic: bool,
     /// Whether the coupling system is `S` alone: no equalities and no
     /// block with locals (the screw path's programs), so that factoring
-    /// and solving skip the elimination of blocks and equalities.
+    /// and solving skip the elimination of blocks and equalities, and the
+    /// column kernels read each chunk's columns as `p` contiguous lanes of
+    /// `a` and `g` (chunk `k`'s at `k p..(k + 1) p`). Then `p ≥ 1`.
     globals_only: bool,
     blocks: Buf<BlockWork>,
     chunks: Buf<Chunk>,
@@ -699,6 +701,17 @@ impl<'a> Ipm<'a> {
         out: &mut [Lane],
     ) {
         let xy = &x[..P];
+        if self.globals_only && P > 0 {
+            // Each chunk's `P` columns in turn, and nothing else.
+            for (k, (cy, o)) in m.chunks_exact(P).zip(out.iter_mut()).enumerate() {
+                let mut acc = h.map_or(ZERO, |h| h[k]);
+                for j in 0..P {
+                    axpy4(xy[j], &cy[j], &mut acc);
+                }
+                *o = acc;
+            }
+            return;
+        }
         for (k, (cc, o)) in self.cols.iter().zip(out.iter_mut()).enumerate() {
             let (cy, cl) = cc.of(m, P);
             let cy = &cy[..P];
@@ -723,6 +736,17 @@ impl<'a> Ipm<'a> {
     fn add_mul_t_with<const P: usize>(&self, m: &[Lane], z: &[Lane], out: &mut [Real]) {
         let (oy, ol) = out.split_at_mut(P);
         let mut acc = [0.0; P];
+        if self.globals_only && P > 0 {
+            for (cy, zk) in m.chunks_exact(P).zip(z) {
+                for j in 0..P {
+                    acc[j] += dot4(&cy[j], zk);
+                }
+            }
+            for j in 0..P {
+                oy[j] += acc[j];
+            }
+            return;
+        }
         for (cc, zk) in self.cols.iter().zip(z) {
             let (cy, cl) = cc.of(m, P);
             let cy = &cy[..P];
@@ -939,15 +963,30 @@ impl<'a> Ipm<'a> {
     #[inline(always)]
     fn scale_columns<const P: usize>(&mut self, sm: &mut Mc) {
         let mut acc = [[0.0; P]; P];
-        for (cc, wi) in self.cols.iter().zip(self.wi.iter()) {
-            let at = cc.a..cc.a + P + cc.locals;
-            for (g, a) in self.g[at.clone()].iter_mut().zip(&self.a[at]) {
-                *g = wi.apply(a);
+        if self.globals_only && P > 0 {
+            // Each chunk's `P` columns, contiguous.
+            let chunks = self.g.chunks_exact_mut(P).zip(self.a.chunks_exact(P));
+            for ((gc, ac), wi) in chunks.zip(self.wi.iter()) {
+                for j in 0..P {
+                    gc[j] = wi.apply(&ac[j]);
+                }
+                for i in 0..P {
+                    for k in 0..=i {
+                        acc[i][k] += dot4(&gc[i], &gc[k]);
+                    }
+                }
             }
-            let gc = &self.g[cc.a..cc.a + P];
-            for i in 0..P {
-                for k in 0..=i {
-                    acc[i][k] += dot4(&gc[i], &gc[k]);
+        } else {
+            for (cc, wi) in self.cols.iter().zip(self.wi.iter()) {
+                let at = cc.a..cc.a + P + cc.locals;
+                for (g, a) in self.g[at.clone()].iter_mut().zip(&self.a[at]) {
+                    *g = wi.apply(a);
+                }
+                let gc = &self.g[cc.a..cc.a + P];
+                for i in 0..P {
+                    for k in 0..=i {
+                        acc[i][k] += dot4(&gc[i], &gc[k]);
+                    }
                 }
             }
         }
@@ -1046,10 +1085,11 @@ impl<'a> Ipm<'a> {
         let mut ry = [0.0; MAX_COUPLING];
         ry[..P].copy_from_slice(&ax[..P]);
         let mut acc = [0.0; P];
-        for (cc, hk) in self.cols.iter().zip(h) {
-            let cy = &self.g[cc.a..cc.a + P];
-            for j in 0..P {
-                acc[j] += dot4(&cy[j], hk);
+        if P > 0 {
+            for (cy, hk) in self.g.chunks_exact(P).zip(h) {
+                for j in 0..P {
+                    acc[j] += dot4(&cy[j], hk);
+                }
             }
         }
         for j in 0..P {
