@@ -44,7 +44,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::cones::{Chunk, LANES, Lane, Prepared, Rank1, ZERO, axpy4, dot4};
-use super::pool::{Buf, pooled};
+use super::pool::{Buf, Kept, Workspace, bytes, pooled, refill};
 use crate::allocate::program::{Cone, Point, Program};
 use crate::math::Real;
 
@@ -498,49 +498,127 @@ struct Ipm<'a> {
 /// method steps in the scaled space, where `s` and `z` are both `λ`), `u
 /// = λ ⧵ d` of its complementarity right-hand side `d`, and the unscaled
 /// `Δz`, `Δs` where needed.
+#[derive(Default)]
 struct Step {
-    dx: Buf<Real>,
-    dzeta: Buf<Real>,
-    wdz: Buf<Lane>,
-    wds: Buf<Lane>,
-    u: Buf<Lane>,
-    dz: Buf<Lane>,
-    ds: Buf<Lane>,
+    dx: Vec<Real>,
+    dzeta: Vec<Real>,
+    wdz: Vec<Lane>,
+    wds: Vec<Lane>,
+    u: Vec<Lane>,
+    dz: Vec<Lane>,
+    ds: Vec<Lane>,
 }
 
 impl Step {
-    fn zeros(n: usize, me: usize, chunks: usize) -> Step {
-        Step {
-            dx: Buf::filled(n, 0.0),
-            dzeta: Buf::filled(me, 0.0),
-            wdz: Buf::filled(chunks, ZERO),
-            wds: Buf::filled(chunks, ZERO),
-            u: Buf::filled(chunks, ZERO),
-            dz: Buf::filled(chunks, ZERO),
-            ds: Buf::filled(chunks, ZERO),
+    /// Zero, for `n` variables, `me` equalities and `chunks` chunks.
+    fn reset(&mut self, n: usize, me: usize, chunks: usize) {
+        refill(&mut self.dx, n, 0.0);
+        refill(&mut self.dzeta, me, 0.0);
+        for v in [
+            &mut self.wdz,
+            &mut self.wds,
+            &mut self.u,
+            &mut self.dz,
+            &mut self.ds,
+        ] {
+            refill(v, chunks, ZERO);
         }
+    }
+
+    fn largest(&self) -> usize {
+        [bytes(&self.dx), bytes(&self.dzeta)]
+            .into_iter()
+            .chain([&self.wdz, &self.wds, &self.u, &self.dz, &self.ds].map(bytes))
+            .max()
+            .unwrap_or(0)
     }
 }
 
 /// Scratch vectors of one Newton solve.
+#[derive(Default)]
 struct Scratch {
-    ax: Buf<Real>,
-    ae: Buf<Real>,
-    h: Buf<Lane>,
-    ex: Buf<Real>,
-    ee: Buf<Real>,
-    ez: Buf<Lane>,
+    ax: Vec<Real>,
+    ae: Vec<Real>,
+    h: Vec<Lane>,
+    ex: Vec<Real>,
+    ee: Vec<Real>,
+    ez: Vec<Lane>,
 }
 
-impl Scratch {
-    fn new(n: usize, me: usize, chunks: usize) -> Scratch {
-        Scratch {
-            ax: Buf::filled(n, 0.0),
-            ae: Buf::filled(me, 0.0),
-            h: Buf::filled(chunks, ZERO),
-            ex: Buf::filled(n, 0.0),
-            ee: Buf::filled(me, 0.0),
-            ez: Buf::filled(chunks, ZERO),
+/// The vectors of a solve's iterations: its three directions (the step,
+/// the predictor's and the refinement's correction), the Newton solve's
+/// scratch and the residuals (`r_p` and `W⁻¹ r_p`, the corrector's
+/// right-hand side; `r_d`, `r_e` and `P x`). Kept between solves on a
+/// thread as one piece (`pool.rs`): some thirty vectors, each then only
+/// cleared and resized.
+#[derive(Default)]
+struct Work {
+    step: Step,
+    affine: Step,
+    fix: Step,
+    scratch: Scratch,
+    rp: Vec<Lane>,
+    rpw: Vec<Lane>,
+    rhs: Vec<Lane>,
+    rd: Vec<Real>,
+    re: Vec<Real>,
+    px: Vec<Real>,
+}
+
+thread_local! {
+    static WORK: std::cell::RefCell<Option<Work>> = const { std::cell::RefCell::new(None) };
+}
+
+impl Workspace for Work {
+    fn largest(&self) -> usize {
+        let Scratch {
+            ax,
+            ae,
+            h,
+            ex,
+            ee,
+            ez,
+        } = &self.scratch;
+        [&self.step, &self.affine, &self.fix]
+            .map(Step::largest)
+            .into_iter()
+            .chain([ax, ae, ex, ee, &self.rd, &self.re, &self.px].map(bytes))
+            .chain([h, ez, &self.rp, &self.rpw, &self.rhs].map(bytes))
+            .max()
+            .unwrap_or(0)
+    }
+
+    fn home() -> &'static std::thread::LocalKey<std::cell::RefCell<Option<Work>>> {
+        &WORK
+    }
+}
+
+impl Work {
+    /// Zero, for `n` variables, `me` equalities and `chunks` chunks.
+    fn reset(&mut self, n: usize, me: usize, chunks: usize) {
+        for s in [&mut self.step, &mut self.affine, &mut self.fix] {
+            s.reset(n, me, chunks);
+        }
+        let sc = &mut self.scratch;
+        for (v, len) in [
+            (&mut sc.ax, n),
+            (&mut sc.ae, me),
+            (&mut sc.ex, n),
+            (&mut sc.ee, me),
+            (&mut self.rd, n),
+            (&mut self.re, me),
+            (&mut self.px, n),
+        ] {
+            refill(v, len, 0.0);
+        }
+        for v in [
+            &mut sc.h,
+            &mut sc.ez,
+            &mut self.rp,
+            &mut self.rpw,
+            &mut self.rhs,
+        ] {
+            refill(v, chunks, ZERO);
         }
     }
 }
@@ -1381,20 +1459,20 @@ pub(crate) fn solve(
     let Some(mut it) = start(&mut ipm, &q, &b, warm) else {
         return Err(0);
     };
-    let mut step = Step::zeros(n, me, nc);
-    let mut affine = Step::zeros(n, me, nc);
-    let mut fix = Step::zeros(n, me, nc);
-    let mut scratch = Scratch::new(n, me, nc);
-    let (mut rp, mut rpw, mut rhs) = (
-        Buf::filled(nc, ZERO),
-        Buf::filled(nc, ZERO),
-        Buf::filled(nc, ZERO),
-    );
-    let (mut rd, mut re, mut px) = (
-        Buf::filled(n, 0.0),
-        Buf::filled(me, 0.0),
-        Buf::filled(n, 0.0),
-    );
+    let mut work = Kept::<Work>::take();
+    work.reset(n, me, nc);
+    let Work {
+        step,
+        affine,
+        fix,
+        scratch,
+        rp,
+        rpw,
+        rhs,
+        rd,
+        re,
+        px,
+    } = &mut *work;
     let mut best = Real::INFINITY;
     // The best iterate that met the loose tolerances (by its worse
     // measure), in case the strict ones are out of reach.
@@ -1408,24 +1486,24 @@ pub(crate) fn solve(
         spent = iteration;
         let Iterate { x, zeta, s, z } = &mut it;
         // r_p = A_K x + s − b, r_e = A_E x − e, r_d = P x + q + A_Kᵀ z + A_Eᵀ ζ.
-        ipm.mul_a(x, &mut rp);
+        ipm.mul_a(x, rp);
         for ((r, s), b) in rp.iter_mut().zip(s.iter()).zip(&b) {
             for k in 0..LANES {
                 r[k] += s[k] - b[k];
             }
         }
-        ipm.mul_e(x, &mut re);
+        ipm.mul_e(x, re);
         for (r, e) in re.iter_mut().zip(e) {
             *r -= e;
         }
-        ipm.mul_p(x, &mut px);
+        ipm.mul_p(x, px);
         for ((r, p), q) in rd.iter_mut().zip(px.iter()).zip(&q) {
             *r = p + q;
         }
-        ipm.add_mul_t(&ipm.a, z, &mut rd);
-        ipm.add_mul_et(zeta, &mut rd);
+        ipm.add_mul_t(&ipm.a, z, rd);
+        ipm.add_mul_et(zeta, rd);
         let gap = dot_chunks(s, z);
-        let xpx = dot(x, &px);
+        let xpx = dot(x, px);
         let bz = dot_chunks(&b, z) + dot(e, zeta);
         let primal = 0.5 * xpx + dot(&q, x) + offset;
         let dual = -0.5 * xpx - bz + offset;
@@ -1504,23 +1582,13 @@ pub(crate) fn solve(
         if !ipm.linearise(s, z) {
             break;
         }
-        ipm.apply_w(&rp, &mut rpw, true);
+        ipm.apply_w(rp, rpw, true);
         let mu = gap / ipm.degree as Real;
         // Predictor: d = −λ∘λ, so u = −λ.
         for (u, l) in affine.u.iter_mut().zip(&ipm.lambda) {
             *u = l.map(|v| -v);
         }
-        if !ipm.direction(
-            &rd,
-            &re,
-            &rp,
-            &rpw,
-            false,
-            0,
-            &mut affine,
-            &mut fix,
-            &mut scratch,
-        ) {
+        if !ipm.direction(rd, re, rp, rpw, false, 0, affine, fix, scratch) {
             break;
         }
         let lambda = &ipm.lambda;
@@ -1551,17 +1619,7 @@ pub(crate) fn solve(
         } else {
             0
         };
-        if !ipm.direction(
-            &rd,
-            &re,
-            &rp,
-            &rpw,
-            true,
-            refine,
-            &mut step,
-            &mut fix,
-            &mut scratch,
-        ) {
+        if !ipm.direction(rd, re, rp, rpw, true, refine, step, fix, scratch) {
             break;
         }
         let alpha = (STEP_FRACTION * ipm.step_from_lambda(&step.wds, &step.wdz)).min(1.0);

@@ -8,12 +8,88 @@
 //! Measured with callgrind on the allocator bench's grasps (instructions
 //! per `allocate`, which are repeatable where this machine's times are
 //! not): 3.9 % fewer at three contacts on the screw path, 2.5 % at eight
-//! on the general path. What a thread keeps is bounded: at most [`KEPT`]
-//! vectors of each element type, none larger than [`LARGEST`] bytes.
+//! on the general path. The vectors of the iterations (the directions,
+//! the Newton solve's scratch, the residuals: some thirty) are kept as one
+//! [`Workspace`] instead, taken with one thread-local access and then
+//! only cleared and resized: a further 2.0 % at three contacts and 0.9 %
+//! at four. What a thread keeps is bounded: at most [`KEPT`] vectors of
+//! each element type and one workspace of each kind, no vector larger
+//! than [`LARGEST`] bytes.
 
 use std::cell::RefCell;
 use std::ops::{Deref, DerefMut};
 use std::thread::LocalKey;
+
+/// A workspace of several vectors, kept between solves on a thread as one
+/// piece ([`Kept`]): taking it is one thread-local access, and each of its
+/// vectors is then only cleared and resized.
+pub(crate) trait Workspace: Default + 'static {
+    /// The largest capacity of its vectors, in bytes.
+    fn largest(&self) -> usize;
+
+    /// This type's per-thread home.
+    fn home() -> &'static LocalKey<RefCell<Option<Self>>>;
+}
+
+/// A [`Workspace`] taken from its thread's home (or made, on a thread that
+/// has none or is using it already), given back on drop unless one of its
+/// vectors grew past [`LARGEST`] (or the home holds a larger one).
+pub(crate) struct Kept<W: Workspace>(W);
+
+impl<W: Workspace> Kept<W> {
+    /// This thread's workspace, or a new one.
+    pub(crate) fn take() -> Kept<W> {
+        let w = W::home()
+            .try_with(|h| h.try_borrow_mut().ok()?.take())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        Kept(w)
+    }
+}
+
+impl<W: Workspace> Drop for Kept<W> {
+    fn drop(&mut self) {
+        // An empty workspace (vectors without storage) is left behind.
+        let w = std::mem::take(&mut self.0);
+        if w.largest() > LARGEST {
+            return;
+        }
+        // Of two in use at once (a solve within a solve), the thread keeps
+        // the larger.
+        let _ = W::home().try_with(|h| {
+            if let Ok(mut h) = h.try_borrow_mut()
+                && h.as_ref().is_none_or(|old| old.largest() < w.largest())
+            {
+                *h = Some(w);
+            }
+        });
+    }
+}
+
+impl<W: Workspace> Deref for Kept<W> {
+    type Target = W;
+    fn deref(&self) -> &W {
+        &self.0
+    }
+}
+
+impl<W: Workspace> DerefMut for Kept<W> {
+    fn deref_mut(&mut self) -> &mut W {
+        &mut self.0
+    }
+}
+
+/// `v` cleared and refilled with `n` copies of `value`, its storage kept.
+pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
+}
+
+/// The capacity of `v` in bytes.
+pub(crate) fn bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
 
 /// Vectors kept per element type and thread.
 const KEPT: usize = 64;
@@ -134,6 +210,49 @@ impl<'b, T: Pooled> IntoIterator for &'b mut Buf<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(Default)]
+    struct Two {
+        a: Vec<u64>,
+        b: Vec<u64>,
+    }
+
+    thread_local! {
+        static TWO: RefCell<Option<Two>> = const { RefCell::new(None) };
+    }
+
+    impl Workspace for Two {
+        fn largest(&self) -> usize {
+            bytes(&self.a).max(bytes(&self.b))
+        }
+        fn home() -> &'static LocalKey<RefCell<Option<Two>>> {
+            &TWO
+        }
+    }
+
+    /// A workspace given back is the next one taken, storage and all; one
+    /// taken while the thread's is in use starts empty, and given back
+    /// first does not displace the larger; one grown past LARGEST is freed.
+    #[test]
+    fn a_workspace_is_kept_whole() {
+        let mut w = Kept::<Two>::take();
+        refill(&mut w.a, 10, 1);
+        refill(&mut w.b, 20, 2);
+        let (a, b) = (w.a.as_ptr(), w.b.as_ptr());
+        {
+            let other = Kept::<Two>::take();
+            assert_eq!(other.a.capacity() + other.b.capacity(), 0);
+        }
+        drop(w);
+        let mut again = Kept::<Two>::take();
+        assert_eq!((again.a.as_ptr(), again.b.as_ptr()), (a, b));
+        refill(&mut again.a, 3, 7);
+        assert_eq!(again.a, [7, 7, 7]);
+        refill(&mut again.b, LARGEST / 8 + 1, 0);
+        drop(again);
+        let fresh = Kept::<Two>::take();
+        assert_eq!(fresh.a.capacity() + fresh.b.capacity(), 0);
+    }
 
     /// A dropped vector's storage is the next one's, cleared and refilled;
     /// the list never holds more than it may.
