@@ -1507,13 +1507,16 @@ pub(crate) fn solve(
         let bz = dot_chunks(&b, z) + dot(e, zeta);
         let primal = 0.5 * xpx + dot(&q, x) + offset;
         let dual = -0.5 * xpx - bz + offset;
-        let primal_res = rp
-            .as_flattened()
-            .iter()
-            .zip(b.as_flattened())
-            .chain(re.iter().zip(e))
-            .map(|(r, b)| r.abs() / (1.0 + b.abs()))
-            .fold(0.0, Real::max);
+        // (Two folds, not one over a chain: a chained iterator costs twice
+        // the arithmetic here.)
+        let relative = |m: Real, (r, b): (&Real, &Real)| m.max(r.abs() / (1.0 + b.abs()));
+        let primal_res = re.iter().zip(e).fold(
+            rp.as_flattened()
+                .iter()
+                .zip(b.as_flattened())
+                .fold(0.0, relative),
+            relative,
+        );
         // Each row and each variable against its own datum, so that a
         // far-away bound (up to the bound cap, in `b` or `q`) loosens only
         // its own row.
