@@ -69,23 +69,27 @@ fn mobility(c: &ScaledContact, mask: &Local, v: &Local, eta: Real) -> M4 {
     if apex {
         return M4::zeros();
     }
-    // Constraint normals to stay orthogonal to, made orthonormal.
-    let mut normals: Vec<Local> = Vec::with_capacity(2);
+    // Constraint normals to stay orthogonal to, made orthonormal: at most
+    // two (in an array: this runs for every contact, twice per answer).
+    let mut normals = [Local::zeros(); 2];
+    let mut count = 0;
     if on_bound {
-        normals.push(Local::new(1.0, 0.0, 0.0, 0.0));
+        normals[0] = Local::new(1.0, 0.0, 0.0, 0.0);
+        count = 1;
     }
     if on_cone && d > 0.0 {
         let mut q = Local::new(-1.0, v[1] / d, v[2] / d, v[3] / d);
-        for p in &normals {
+        for p in &normals[..count] {
             q -= p * p.dot(&q);
         }
         let len = q.norm();
         if len > 1e-12 {
-            normals.push(q / len);
+            normals[count] = q / len;
+            count += 1;
         }
     }
     let mut p = mask;
-    for q in &normals {
+    for q in &normals[..count] {
         p -= mask * q * q.transpose() * mask;
     }
     p

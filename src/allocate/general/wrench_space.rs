@@ -71,7 +71,18 @@ impl WrenchSpace {
         let minmax = ctx.task.objective == Objective::MinMaxNormal;
         let c = if minmax { 0.0 } else { 1.0 };
         let mut p = Program::new(6, usize::from(minmax));
-        p.reserve(ctx.contacts.len(), 6, 2);
+        // The locals a block may have: a contact's bound and min-max
+        // multipliers, an agent row's (none in most grasps, and a hint
+        // that overshoots allocates for nothing).
+        let locals = ctx
+            .contacts
+            .iter()
+            .map(|sc| usize::from(sc.lo > 0.0) + usize::from(sc.hi.is_some()))
+            .max()
+            .unwrap_or(0)
+            + usize::from(minmax)
+            + usize::from(!ctx.rows.is_empty());
+        p.reserve(ctx.contacts.len(), 6, locals);
         let w = ctx.wrench();
         for j in 0..6 {
             p.q_global[j] = -w[j];
@@ -82,13 +93,16 @@ impl WrenchSpace {
         let groups = Groups::of(ctx);
         let mut offsets = vec![0; ctx.contacts.len()];
         let mut row_locals = vec![(0, 0); ctx.rows.len()];
+        // Each group's cones and its contacts' locals (one pair of vectors
+        // for all groups).
+        let (mut cones, mut own) = (Vec::new(), Vec::new());
         for (k, group) in groups.groups.iter().enumerate() {
             // Locals: per contact α (lower bound), β (upper bound), ρ
             // (min-max), as present; then one per agent row.
-            let mut cones = Vec::with_capacity(group.contacts.len() + 1);
+            cones.clear();
+            own.clear();
             let mut locals = 0;
             let mut rows = 0;
-            let mut own = Vec::with_capacity(group.contacts.len());
             for &i in &group.contacts {
                 let sc = &ctx.contacts[i];
                 offsets[i] = rows;
@@ -106,7 +120,7 @@ impl WrenchSpace {
                 cones.push(Cone::Nonneg(locals));
             }
             let mut blk = p.push_block(locals, &cones);
-            for (&i, (alpha, beta, rho)) in group.contacts.iter().zip(own) {
+            for (&i, &(alpha, beta, rho)) in group.contacts.iter().zip(&own) {
                 let sc = &ctx.contacts[i];
                 let at = offsets[i];
                 let g = sc.columns();

@@ -23,7 +23,10 @@
 //! time linear in the number of blocks, with no allocation: every vector
 //! lives in one workspace sized once per solve (its storage kept between
 //! solves on a thread, `pool.rs`), row vectors in the four-lane chunks of
-//! `cones.rs`. The method steps in the scaled space
+//! `cones.rs`. A program of globals only (no equalities and no locals: the
+//! screw path's, the wrench space's) has nothing to eliminate: `S = P +
+//! GᵀG` is the whole system, and the kernels walk each chunk's columns
+//! directly. The method steps in the scaled space
 //! (`W⁻¹ s = W z = λ`), where the predictor needs no unscaled direction at
 //! all; the corrector's `Δs` comes from the primal rows (`Δs = −r_p − A_K
 //! Δx`), so they stay exact, and once the iterates near the optimum (or
@@ -754,7 +757,8 @@ impl<'a> Ipm<'a> {
     /// Chunks back in program order, after `head` (the equality rows).
     fn packed(&self, head: &[Real], v: &[Lane]) -> Vec<Real> {
         let flat = v.as_flattened();
-        let mut out = head.to_vec();
+        let mut out = Vec::with_capacity(head.len() + self.place.len());
+        out.extend_from_slice(head);
         out.extend(self.place.iter().map(|at| flat[*at]));
         out
     }
