@@ -465,7 +465,8 @@ struct Ipm<'a> {
     /// Whether `P` has a nonzero entry (else `P x` is zero).
     quadratic: bool,
     /// Whether the coupling system is `S` alone: no equalities and no
-    /// block with locals (the screw path's programs), so that factoring
+    /// block with locals (the screw path's programs, and the wrench
+    /// space's for `min_normal_sum` without bounds or agents), so that factoring
     /// and solving skip the elimination of blocks and equalities, and the
     /// column kernels read each chunk's columns as `p` contiguous lanes of
     /// `a` and `g` (chunk `k`'s at `k p..(k + 1) p`). Then `p ≥ 1`.
