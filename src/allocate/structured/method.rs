@@ -575,19 +575,12 @@ thread_local! {
 
 impl Workspace for Work {
     fn largest(&self) -> usize {
-        let Scratch {
-            ax,
-            ae,
-            h,
-            ex,
-            ee,
-            ez,
-        } = &self.scratch;
+        let sc = &self.scratch;
         [&self.step, &self.affine, &self.fix]
             .map(Step::largest)
             .into_iter()
-            .chain([ax, ae, ex, ee, &self.rd, &self.re, &self.px].map(bytes))
-            .chain([h, ez, &self.rp, &self.rpw, &self.rhs].map(bytes))
+            .chain([&sc.ax, &sc.ae, &sc.ex, &sc.ee, &self.rd, &self.re, &self.px].map(bytes))
+            .chain([&sc.h, &sc.ez, &self.rp, &self.rpw, &self.rhs].map(bytes))
             .max()
             .unwrap_or(0)
     }

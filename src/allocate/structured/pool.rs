@@ -164,7 +164,7 @@ impl<T: Pooled> Buf<T> {
 impl<T: Pooled> Drop for Buf<T> {
     fn drop(&mut self) {
         let v = std::mem::take(&mut self.0);
-        if v.capacity() == 0 || v.capacity() * std::mem::size_of::<T>() > LARGEST {
+        if v.capacity() == 0 || bytes(&v) > LARGEST {
             return;
         }
         // A thread being torn down has no list left: the vector is freed.
