@@ -39,9 +39,11 @@ pub type Columns = SMatrix<Real, 6, 4>;
 pub const BOUND_CAP: Real = 1e9;
 
 /// The length scale `L` (m) of a problem: the contacts' spread about their
-/// centroid, or the largest torsional coefficient `γ` where that is larger;
-/// where they all coincide, the larger of `γ` and the load's own lever
-/// `|τ(c)| / |f|`; 1 m only when there is neither. Every tolerance on torques is relative to `F L`.
+/// centroid, or, where a soft finger's torsion reaches further, the torque
+/// per newton that the load asks of it: `min(γ, |τ(c)| / |f|)` (`γ` alone
+/// for a couple or no load); where the contacts all coincide, the larger of
+/// `γ` and the load's own lever `|τ(c)| / |f|`; 1 m only when there is
+/// neither. Every tolerance on torques is relative to `F L`.
 pub fn length_scale(grasp: &Grasp, external: &Wrench) -> Real {
     let spread = grasp.spread();
     let gamma = grasp
@@ -49,14 +51,22 @@ pub fn length_scale(grasp: &Grasp, external: &Wrench) -> Real {
         .iter()
         .map(|c| c.model.torsional_friction())
         .fold(0.0, Real::max);
+    let lever = external.torque_at(&grasp.centroid()).norm() / external.force.norm();
     if spread > 0.0 && spread.is_finite() {
         // A soft finger's torsion reaches γ n: contacts closer together
-        // than that make their torques through it, not through their
+        // than that make the load's torque through it, not through their
         // levers (with L the spread alone, 12 soft and point fingers 1e-12
         // m apart took forces in units of |τ(c)| / 1e-12 m and failed).
-        return spread.max(gamma);
+        // But only as far as the load needs: with L = γ a torsional
+        // coefficient of 1e11 m left the levers' torques below every
+        // tolerance, and "optimal" forces 6 N·m out of balance.
+        let reach = if lever.is_nan() {
+            gamma
+        } else {
+            gamma.min(lever)
+        };
+        return spread.max(reach);
     }
-    let lever = external.torque_at(&grasp.centroid()).norm() / external.force.norm();
     let l = gamma.max(if lever.is_finite() { lever } else { 0.0 });
     if l > 0.0 && l.is_finite() { l } else { 1.0 }
 }

@@ -235,6 +235,74 @@ fn hostile_geometries_agree_with_the_reference_formulation() {
 }
 
 #[test]
+fn torsion_reaching_far_past_the_grasp_does_not_drown_its_levers() {
+    // Soft fingers whose torsional coefficient is 1 m to 1e11 m on grasps
+    // 5 cm to 5 m across (the fuzzer's finds: with the length scale at
+    // least γ, the levers' torques fell below every tolerance and
+    // "optimal" forces came back 6 N·m out of balance, with 12 % less
+    // squeeze than the true optimum; one certificate leaned on a 1e11 m
+    // finger's slack to excuse another finger). Every objective, with the
+    // load's own torque or none: each answer passes the independent check
+    // (its length scale never beyond the spread and the load's lever), and
+    // each optimum equals the reference formulation's.
+    let mut r = rng(77);
+    let (mut compared, mut failures) = (0, 0);
+    for trial in 0..48 {
+        let size = [0.05, 0.5, 5.0][trial % 3];
+        let gamma = [1.0, 1e3, 1e7, 1e11][trial / 3 % 4];
+        let count = [3, 4, 6, 9][trial / 12];
+        let contacts: Vec<Contact> = (0..count)
+            .map(|k| {
+                let p = vec3(&mut r, size);
+                let n = -p.normalize() + vec3(&mut r, 0.3);
+                if k % 2 == 0 {
+                    Contact::soft(p, n, r.random_range(0.3..0.9), gamma).unwrap()
+                } else {
+                    Contact::point(p, n, r.random_range(0.3..0.9)).unwrap()
+                }
+            })
+            .collect();
+        let g = Grasp::new(contacts).unwrap();
+        let torque = if trial % 2 == 0 {
+            vec3(&mut r, 0.5 * size)
+        } else {
+            Vector3::zeros()
+        };
+        let w = Wrench::new(v(0.0, 0.0, -9.81), torque);
+        for objective in Objective::ALL {
+            let task = Task::new(objective);
+            let a = allocate(&g, &w, &task, &Settings::default()).unwrap();
+            let what =
+                format!("trial {trial}: {count} contacts, {size} m, γ {gamma:e} m, {objective}");
+            // From 1e7 m (2e8 times the smallest grasp) both engines may
+            // give up, which they say; nothing short of that.
+            let extreme = gamma > 1e6;
+            assert_answer(&g, &w, &task, &a, extreme, &what);
+            if a.status.name() == "solver_failure" {
+                failures += 1;
+                continue;
+            }
+            match strict_reference(&g, &w, &task) {
+                Reference::Optimal(expected) => {
+                    let got = a.objective_value();
+                    assert!(
+                        got.is_some_and(|x| (x - expected).abs() <= 1e-7 * expected.abs()),
+                        "{what}: {} {got:?} against {expected}",
+                        a.status
+                    );
+                    compared += 1;
+                }
+                Reference::Infeasible => assert_eq!(a.status.name(), "infeasible", "{what}"),
+                Reference::Trouble => {}
+            }
+        }
+    }
+    println!("{compared} optima compared, {failures} solver failures at γ ≥ 1e7 m");
+    assert!(compared >= 80, "{compared} optima compared");
+    assert!(failures <= 24, "{failures} solver failures at γ ≥ 1e7 m");
+}
+
+#[test]
 fn collinear_contacts() {
     // Point contacts along the x axis cannot resist torque about it.
     let cs: Vec<Contact> = (0..4)

@@ -298,9 +298,12 @@ fn certificate_terms(
     if certificate.agents.len() > grasp.agents().len() {
         return None;
     }
-    let p_ext = external.force.dot(&v_c) + external.torque_at(&center).dot(&omega);
+    let torque_c = external.torque_at(&center);
+    let p_ext = external.force.dot(&v_c) + torque_c.dot(&omega);
     let mut total = p_ext;
-    let mut magnitude = p_ext.abs();
+    // The load's power is measured against the sizes of its two terms, not
+    // their sum: where they cancel, the sum is rounding.
+    let mut magnitude = external.force.norm() * v_c.norm() + torque_c.norm() * omega.norm();
     let mut limits = Vec::new();
     // Per contact: the agent's joint velocity at the point, and its ρ.
     let mut joint_velocity = vec![Vector3::zeros(); grasp.len()];
@@ -341,21 +344,36 @@ fn certificate_terms(
         }
     }
     let mut speed = omega.norm() * length;
+    // Per contact: its least power per newton `c_i`, and its parts: the
+    // tangential speed `|h_t|` and the spin about the normal `ν · ω`.
     let mut least_power = Vec::with_capacity(grasp.len());
     for (i, c) in grasp.contacts().iter().enumerate() {
         let h = v_c + omega.cross(&(c.position - center)) - joint_velocity[i];
         let nu = c.normal.into_inner();
         let hn = nu.dot(&h);
         let ht = (h - nu * hn).norm();
+        let spin = nu.dot(&omega);
         let (mu, gamma) = c.model.limits(friction_margin);
-        speed = speed.max(h.norm() + gamma * omega.norm() + rho[i]);
-        least_power.push(hn - (mu * ht).hypot(gamma * nu.dot(&omega)) + rho[i]);
+        speed = speed.max(h.norm() + rho[i]);
+        least_power.push((hn - (mu * ht).hypot(gamma * spin) + rho[i], ht, spin.abs()));
     }
     if !(speed > 0.0 && p_ext.is_finite()) {
         return None;
     }
-    for (c, mut ci) in grasp.contacts().iter().zip(least_power) {
-        if ci < 0.0 && ci >= -CERTIFICATE_TOL * speed {
+    let slack = CERTIFICATE_TOL * speed;
+    let spin_slack = CERTIFICATE_TOL * omega.norm();
+    for (c, (mut ci, ht, spin)) in grasp.contacts().iter().zip(least_power) {
+        // How far an error of the tolerance in the twist could move `c_i`:
+        // up by the normal speed's share and by the friction terms only as
+        // far as they can shrink (a spin of exactly zero cannot shrink, so
+        // a torsional coefficient of 1e20 m excuses nothing), down by all
+        // three. Within that of zero, `c_i` is zero: it takes out no power,
+        // and earns none (a lower bound of 1e24 N times a rounding error is
+        // no proof).
+        let (mu, gamma) = c.model.limits(friction_margin);
+        let up = slack + mu * ht.min(slack) + gamma * spin.min(spin_slack);
+        let down = slack * (1.0 + mu) + gamma * spin_slack;
+        if (ci < 0.0 && ci >= -up) || (ci > 0.0 && ci <= down) {
             ci = 0.0;
         }
         let least = if ci >= 0.0 {
@@ -392,11 +410,16 @@ fn certificate_terms(
 /// `ρ_a` without a total limit, makes it no certificate.
 ///
 /// A contact with `c_i < 0` and no upper bound could take out unbounded
-/// power; `c_i` within [`CERTIFICATE_TOL`] of the speed scale below zero is
-/// taken as zero. The speed scale is the largest of `|h_i| + γ'_i |ω| +
-/// ρ_a` over the contacts and `|ω| L`, with `L` the problem's length scale
-/// (also for contacts that all coincide). The sum must exceed zero by
-/// [`CERTIFICATE_TOL`] of the terms' magnitudes.
+/// power. With `ε` = [`CERTIFICATE_TOL`], a `c_i` that an error of `ε S` in
+/// the velocities and of `ε |ω|` in `ω` could bring to zero is taken as
+/// zero (it neither takes out nor earns power): below zero by at most
+/// `ε S + μ'_i min(|h_t|, ε S) + γ'_i min(|ν_i · ω|, ε |ω|)`, above by at
+/// most `ε S (1 + μ'_i) + γ'_i ε |ω|`.
+/// The speed scale `S` is the largest of `|h_i| + ρ_a` over the contacts
+/// and `|ω| L`, with `L` the problem's length scale (also for contacts that
+/// all coincide). The sum must exceed zero by
+/// [`CERTIFICATE_TOL`] of the terms' magnitudes, the load's power counting
+/// as `|f| |v(c)| + |τ(c)| |ω|` (about the centroid `c`).
 pub fn check_certificate(
     grasp: &Grasp,
     external: &Wrench,

@@ -8,11 +8,13 @@
 //! twist, with the agents' joint velocities and multipliers.
 //!
 //! Scales (the README's promise): the length scale `L` is the contacts'
-//! spread about their centroid, or where they coincide the larger of the
-//! torsional coefficients and the load's lever `|τ(c)| / |f|`, else 1 m;
-//! the force scale `F` the largest of `|f_ext|`, `|τ_ext(c)| / L`, the
-//! lower bounds and the returned contact forces. Forces are judged against
-//! `F`, torques against `F L`.
+//! spread about their centroid, or where a soft finger's torsional
+//! coefficient `γ` reaches further, `min(γ, |τ(c)| / |f|)` (the torque per
+//! newton the load asks for; `γ` for a couple or no load); where the
+//! contacts coincide the larger of `γ` and the load's lever `|τ(c)| / |f|`,
+//! else 1 m. The force scale `F` is the largest of `|f_ext|`,
+//! `|τ_ext(c)| / L`, the lower bounds and the returned contact forces.
+//! Forces are judged against `F`, torques against `F L`.
 #![allow(dead_code)]
 // Matrix entries read best as index loops.
 #![allow(clippy::needless_range_loop)]
@@ -30,9 +32,6 @@ pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
         .iter()
         .map(|c| (c.position - c0).norm())
         .fold(0.0, Real::max);
-    if spread > 0.0 {
-        return spread;
-    }
     let gamma = cs
         .iter()
         .map(|c| match c.model {
@@ -44,6 +43,15 @@ pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
         .fold(0.0, Real::max);
     let torque_c = w.torque - c0.cross(&w.force);
     let lever = torque_c.norm() / w.force.norm();
+    if spread > 0.0 {
+        // Torsion's reach, as far as the load asks for it.
+        let reach = if lever.is_nan() {
+            gamma
+        } else {
+            gamma.min(lever)
+        };
+        return spread.max(reach);
+    }
     let l = gamma.max(if lever.is_finite() { lever } else { 0.0 });
     if l > 0.0 { l } else { 1.0 }
 }
@@ -306,9 +314,10 @@ pub fn assert_verified(
 }
 
 /// The power argument, written here independently: does `twist` prove
-/// that no admissible contact forces balance `w`? The contacts' least
-/// power per newton of normal force may fall 1e-9 of the twist's speed at
-/// the contacts below zero and count as zero; the total must exceed zero
+/// that no admissible contact forces balance `w`? A contact's least power
+/// per newton of normal force that an error of 1e-9 in the twist (of `S`,
+/// its largest speed at the contacts or `|ω| L`, in velocities; of `|ω|`
+/// in `ω`) could bring to zero counts as zero; the total must exceed zero
 /// by 1e-9 of its terms.
 pub fn certificate_holds(grasp: &Grasp, w: &Wrench, margin: Real, twist: &Twist) -> bool {
     escape_holds(grasp, w, margin, twist, &[])
@@ -334,7 +343,8 @@ fn escape_holds(
     let v_origin = twist.linear;
     let p_ext = w.force.dot(&v_origin) + w.torque.dot(&omega);
     let mut total = p_ext;
-    let mut size = p_ext.abs();
+    // Against the sizes of the load's terms: their sum may be rounding.
+    let mut size = w.force.norm() * v_origin.norm() + w.torque.norm() * omega.norm();
     let mut relative = vec![Vector3::zeros(); grasp.len()];
     let mut rho = vec![0.0; grasp.len()];
     for (a, m) in motions.iter().enumerate() {
@@ -387,12 +397,26 @@ fn escape_holds(
         let gn = g.dot(&nu);
         let gt = (g - nu * gn).norm();
         let (mu, gamma) = limits(&c.model, margin);
-        let least = gn - (mu * gt).hypot(gamma * omega.dot(&nu)) + rho[i];
-        speed = speed.max(g.norm() + gamma * omega.norm() + rho[i]);
-        per_contact.push((least, c.min_normal_force, c.max_normal_force));
+        let spin = omega.dot(&nu);
+        let least = gn - (mu * gt).hypot(gamma * spin) + rho[i];
+        speed = speed.max(g.norm() + rho[i]);
+        per_contact.push((
+            least,
+            (mu, gamma, gt, spin.abs()),
+            c.min_normal_force,
+            c.max_normal_force,
+        ));
     }
-    for (least, lo, hi) in per_contact {
-        let least = if least < 0.0 && least > -1e-9 * speed {
+    let eps_v = 1e-9 * speed;
+    let eps_w = 1e-9 * omega.norm();
+    for (least, (mu, gamma, gt, spin), lo, hi) in per_contact {
+        // What an error of 1e-9 in the twist could do to it: raise it by
+        // the normal part and by as much as the friction terms can shrink,
+        // lower it by all of them. Within that of zero: no power taken out,
+        // none earned.
+        let rise = eps_v + mu * gt.min(eps_v) + gamma * spin.min(eps_w);
+        let fall = eps_v + mu * eps_v + gamma * eps_w;
+        let least = if (-rise..=fall).contains(&least) {
             0.0
         } else {
             least
