@@ -986,3 +986,106 @@ fn batch_resume_after_kill_9_gives_the_uninterrupted_output() {
     );
     assert_eq!(untimed(&std::fs::read_to_string(&part).unwrap()), expected);
 }
+
+#[test]
+fn batch_never_writes_over_its_inputs() {
+    // `--out` naming an input file, or a `*.json` file in an input
+    // directory (there or not yet), is refused before anything is written:
+    // once it truncated its own input and reported "0 problems".
+    let dir = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.display().to_string();
+    let input = dir.path().join("grasps.jsonl");
+    let r = run(&["generate", "--count", "5", "--seed", "2", &s(&input)]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let before = std::fs::read(&input).unwrap();
+    let problems = dir.path().join("problems");
+    std::fs::create_dir(&problems).unwrap();
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json");
+    std::fs::copy(bundled, problems.join("tripod.json")).unwrap();
+    let aliased = format!("{}/../{}", s(&problems), "grasps.jsonl");
+    for (inputs, out) in [
+        (s(&input), s(&input)),
+        (s(&input), aliased),
+        (s(&problems), s(&problems.join("tripod.json"))),
+        (s(&problems), s(&problems.join("solutions.json"))),
+    ] {
+        for resume in [false, true] {
+            let mut args = vec!["batch", &inputs, "--out", &out];
+            if resume {
+                args.push("--resume");
+            }
+            let r = run(&args);
+            assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+            assert!(r.stderr.contains("is one of the inputs"), "{}", r.stderr);
+        }
+    }
+    assert_eq!(
+        std::fs::read(&input).unwrap(),
+        before,
+        "the input is intact"
+    );
+    assert!(!problems.join("solutions.json").exists());
+    // Beside the directory, not in it, is fine.
+    let r = run(&[
+        "batch",
+        &s(&problems),
+        "--out",
+        &s(&dir.path().join("out.json")),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}
+
+#[test]
+fn batch_resume_keeps_only_lines_that_answer_their_problems() {
+    // Each kept line must be the solution of the problem in its place
+    // (its `file` and `line`); otherwise resuming is refused, naming the
+    // line, and the output is left as it was.
+    let dir = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.display().to_string();
+    let input = dir.path().join("grasps.jsonl");
+    let other = dir.path().join("other.jsonl");
+    for p in [&input, &other] {
+        let r = run(&["generate", "--count", "12", "--seed", "8", &s(p)]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let (full, foreign) = (dir.path().join("full.jsonl"), dir.path().join("o.jsonl"));
+    assert_eq!(run(&["batch", &s(&input), "--out", &s(&full)]).code, 0);
+    assert_eq!(run(&["batch", &s(&other), "--out", &s(&foreign)]).code, 0);
+    let full_text = std::fs::read_to_string(&full).unwrap();
+    let lines: Vec<&str> = full_text.lines().collect();
+    let head = |n: usize| {
+        lines[..n]
+            .iter()
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+    };
+    let foreign_text = std::fs::read_to_string(&foreign).unwrap();
+    for (kept, why) in [
+        (head(4) + "garbage\n", "line 5 is not a solution line"),
+        (head(4) + "\n", "line 5 is not a solution line"),
+        (
+            head(3) + &head(3),
+            "line 4 is not the solution of problem 4",
+        ),
+        (
+            foreign_text
+                .lines()
+                .take(5)
+                .map(|l| format!("{l}\n"))
+                .collect(),
+            "line 1 is not the solution of problem 1",
+        ),
+        (full_text.clone() + &full_text, "line 13 answers no problem"),
+    ] {
+        let part = dir.path().join("part.jsonl");
+        std::fs::write(&part, &kept).unwrap();
+        let r = run(&["batch", &s(&input), "--out", &s(&part), "--resume"]);
+        assert_eq!(r.code, 2, "{why}: {}", r.stderr);
+        assert!(r.stderr.contains(why), "expected {why:?} in {}", r.stderr);
+        assert_eq!(
+            std::fs::read_to_string(&part).unwrap(),
+            kept,
+            "left as it was"
+        );
+    }
+}

@@ -41,33 +41,110 @@ pub struct Args {
     jobs: Option<u32>,
     /// Continue a run that stopped part-way: keep the complete lines of
     /// `--out` (a torn last line is cut off and redone), skip the problems
-    /// they answer, and append the rest.
+    /// they answer, and append the rest. A kept line that is not the
+    /// solution of the problem in its place (by `file` and `line`) is
+    /// refused.
     #[arg(long, requires = "out")]
     resume: bool,
 }
 
 /// Opens `path` to continue a stopped run: the file cut back to its last
 /// complete line (one ending in a newline), opened for appending, and how
-/// many complete lines it holds. A missing file starts afresh.
-fn reopen(path: &Path) -> Result<(File, usize), Failure> {
+/// many complete lines it holds. A missing file starts afresh. Every kept
+/// line must be the solution of the problem in its place among `inputs`
+/// (its `file` and `line`), or resuming is refused: an output from other
+/// inputs, a blank or foreign line, or more lines than problems would
+/// otherwise be kept as answers.
+fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, usize), Failure> {
     let fail = |e: std::io::Error| Failure::Input(format!("{}: cannot resume: {e}", shown(path)));
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-        Err(e) => return Err(fail(e)),
+    let refuse = |n: usize, what: String| {
+        Failure::Input(format!("{}: cannot resume: line {n} {what}", shown(path)))
     };
-    let keep = bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
-    let done = bytes[..keep].iter().filter(|b| **b == b'\n').count();
+    let (mut keep, mut done) = (0u64, 0usize);
+    match File::open(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(fail(e)),
+        Ok(f) => {
+            let mut reader = BufReader::new(f);
+            let mut expected = items(inputs);
+            let mut buf = Vec::new();
+            loop {
+                buf.clear();
+                let n = std::io::Read::take(&mut reader, MAX_FILE_BYTES + 1)
+                    .read_until(b'\n', &mut buf)
+                    .map_err(fail)?;
+                if n == 0 || buf.last() != Some(&b'\n') {
+                    break; // the end, or a torn last line to redo
+                }
+                let number = done + 1;
+                let Some(item) = expected.next() else {
+                    return Err(refuse(
+                        number,
+                        "answers no problem: the inputs have fewer".into(),
+                    ));
+                };
+                let (file, line) = item.origin();
+                let kept: serde_json::Value = serde_json::from_slice(&buf)
+                    .map_err(|_| refuse(number, "is not a solution line".into()))?;
+                let answers = (
+                    kept.get("file").and_then(|f| f.as_str()),
+                    kept.get("line").and_then(|l| l.as_u64()),
+                );
+                if answers != (Some(file.as_str()), line.map(|l| l as u64)) {
+                    let place = line.map_or(file.clone(), |l| format!("{file}:{l}"));
+                    return Err(refuse(
+                        number,
+                        format!("is not the solution of problem {number} ({place})"),
+                    ));
+                }
+                keep += n as u64;
+                done += 1;
+            }
+        }
+    }
     let file = std::fs::OpenOptions::new()
         .create(true)
         .write(true)
         .truncate(false)
         .open(path)
         .map_err(fail)?;
-    file.set_len(keep as u64).map_err(fail)?;
+    file.set_len(keep).map_err(fail)?;
     let mut file = file;
     std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0)).map_err(fail)?;
     Ok((file, done))
+}
+
+/// Refuses an output path that is one of the inputs, or a `*.json` file in
+/// an input directory: writing it would destroy a problem before it is read.
+fn check_output(out: &Path, inputs: &[PathBuf]) -> Result<(), Failure> {
+    // Where it is (or will be): a file not yet there, by its directory.
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let target = match (std::fs::canonicalize(out), out.file_name()) {
+        (Ok(t), _) => t,
+        (Err(_), Some(name)) => match std::fs::canonicalize(parent) {
+            Ok(dir) => dir.join(name),
+            Err(_) => return Ok(()), // no such directory: writing fails clearly
+        },
+        (Err(_), None) => return Ok(()),
+    };
+    let read_as_input = inputs.iter().any(|input| {
+        std::fs::canonicalize(input).is_ok_and(|i| {
+            i == target
+                || (i.is_dir()
+                    && target.parent() == Some(i.as_path())
+                    && target.extension().is_some_and(|x| x == "json"))
+        })
+    });
+    if read_as_input {
+        return Err(Failure::Input(format!(
+            "{}: is one of the inputs; write the solutions elsewhere",
+            shown(out)
+        )));
+    }
+    Ok(())
 }
 
 /// One problem to solve.
@@ -98,6 +175,18 @@ fn process(item: &Item) -> (String, LineStatus) {
             solution_line(file, Some(*line), p)
         }
         Item::Broken { file, line, error } => solution_line(file, *line, Err(error.clone())),
+    }
+}
+
+impl Item {
+    /// Where the problem comes from, as its solution line names it: the
+    /// file, and the line of a `.jsonl` file.
+    fn origin(&self) -> (String, Option<usize>) {
+        match self {
+            Item::File(path) => (shown(path), None),
+            Item::Line { file, line, .. } => (file.clone(), Some(*line)),
+            Item::Broken { file, line, .. } => (file.clone(), *line),
+        }
     }
 }
 
@@ -223,9 +312,12 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .build()
         .map_err(|e| Failure::Internal(format!("starting {jobs} threads: {e}")))?;
     let mut skip = 0;
+    if let Some(out) = &args.out {
+        check_output(out, &args.inputs)?;
+    }
     let mut sink: Box<dyn Write> = match &args.out {
         Some(path) if args.resume => {
-            let (file, done) = reopen(path)?;
+            let (file, done) = reopen(path, &args.inputs)?;
             skip = done;
             Box::new(std::io::BufWriter::new(file))
         }
