@@ -201,10 +201,10 @@ pub fn generators(grasp: &Grasp, edges: usize, length: Real, margin: Real) -> Ve
 
 /// A convex hull in six dimensions: its facets (outward unit normal `a`
 /// and offset `b`, the facet's plane `a·x + b = 0`, the hull on `a·x + b ≤
-/// 0`) and, triangulated, its simplices (facets as vertex indices).
+/// 0`) and, triangulated, its simplices (each facet's six vertices).
 struct Hull {
     facets: Vec<(Point6, Real)>,
-    simplices: Vec<[usize; 6]>,
+    simplices: Vec<[Point6; 6]>,
 }
 
 /// The centroid of `points` (not empty).
@@ -229,16 +229,27 @@ fn affine_rank(points: &[Point6]) -> usize {
 /// Qhull's hull of `points` (full-dimensional: the caller checks),
 /// triangulated (`Qt`) where the simplices are wanted (for the volume).
 /// Qhull's default merging of coplanar facets keeps it exact on these
-/// degenerate sets; its joggled mode (`QJ`) is not used: the `qhull`
-/// crate's vertex indices assume the points it was given.
+/// degenerate sets. Where it still meets a precision error (a 5-finger hand
+/// with 34 cone edges did), the hull is built once more joggled (`QJ`):
+/// every point moved at random by about 1e-11 of the points' size, so the
+/// facets are simplicial and ε and the volume move by about that much.
 fn hull(points: &[Point6], simplices: bool) -> Result<Hull, MetricsError> {
-    let args: &[&str] = if simplices { &["Qt"] } else { &[] };
+    let exact: &[&str] = if simplices { &["Qt"] } else { &[] };
+    hull_with(points, exact).or_else(|_| hull_with(points, &["QJ"]))
+}
+
+/// [`hull`] with these Qhull options; an error is Qhull's first line.
+fn hull_with(points: &[Point6], args: &[&str]) -> Result<Hull, MetricsError> {
+    let fail = |e: &dyn std::fmt::Display| {
+        let text = e.to_string();
+        MetricsError::Hull(text.lines().next().unwrap_or_default().trim().to_string())
+    };
     let qh = Qh::builder()
         .compute(true)
         .qhull_args(args)
-        .map_err(|e| MetricsError::Hull(e.to_string()))?
+        .map_err(|e| fail(&e))?
         .build_from_iter(points.iter().map(|p| p.to_vec()))
-        .map_err(|e| MetricsError::Hull(e.to_string()))?;
+        .map_err(|e| fail(&e))?;
     let mut facets = Vec::new();
     let mut simplices = Vec::new();
     for f in qh.facets() {
@@ -248,9 +259,12 @@ fn hull(points: &[Point6], simplices: bool) -> Result<Hull, MetricsError> {
         let mut a = [0.0; 6];
         a.copy_from_slice(&normal[..6]);
         facets.push((a, f.offset()));
-        let ids: Vec<usize> = vs.iter().filter_map(|v| v.index(&qh)).collect();
-        if let [a, b, c, d, e, g] = ids[..] {
-            simplices.push([a, b, c, d, e, g]);
+        let corners: Vec<Point6> = vs
+            .iter()
+            .filter_map(|v| v.point().and_then(|p| p.get(..6)?.try_into().ok()))
+            .collect();
+        if let Ok(corners) = <[Point6; 6]>::try_from(corners) {
+            simplices.push(corners);
         }
     }
     Ok(Hull { facets, simplices })
@@ -275,7 +289,7 @@ fn volume(h: &Hull, points: &[Point6]) -> Real {
     h.simplices
         .iter()
         .map(|s| {
-            let m = nalgebra::Matrix6::from_fn(|r, k| points[s[k]][r] - c[r]);
+            let m = nalgebra::Matrix6::from_fn(|r, k| s[k][r] - c[r]);
             m.determinant().abs()
         })
         .sum::<Real>()

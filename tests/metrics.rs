@@ -550,3 +550,44 @@ fn wrench_resistance_agrees_with_a_bisection_on_feasibility() {
     .unwrap();
     assert_eq!(m.wrench_resistance, None, "a zero load has no resistance");
 }
+
+#[test]
+fn every_cone_edge_count_gets_its_hull() {
+    // The bundled five-finger hand met Qhull precision errors at 18 of the
+    // documented edge counts (34, 44, 46 to 49, ..., 64) and `analyze`
+    // lost its whole answer; those hulls are now built joggled. Every count
+    // from 3 to 64 gets ε and a volume, and refining a linearisation by
+    // doubling its edges (each polygon inside the next) never lowers them.
+    let p = screwgrasp::problem::Problem::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/hand_cylinder_five.json"),
+    )
+    .unwrap();
+    let m: Vec<_> = (3..=64)
+        .map(|e| {
+            let s = MetricsSettings {
+                linf_points: 0,
+                ..settings(e)
+            };
+            quality_metrics(&p.grasp, &p.external, &s)
+                .unwrap_or_else(|err| panic!("{e} edges: {err}"))
+        })
+        .collect();
+    let at = |e: usize| &m[e - 3];
+    for start in [3, 4, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31] {
+        let mut e = start;
+        while 2 * e <= 64 {
+            let (a, b) = (at(e), at(2 * e));
+            assert!(a.epsilon_l1 > 0.0, "{e} edges: ε {}", a.epsilon_l1);
+            assert!(
+                b.epsilon_l1 >= a.epsilon_l1 * (1.0 - 1e-9) && b.volume >= a.volume * (1.0 - 1e-9),
+                "{e} → {} edges: ε {} → {}, volume {} → {}",
+                2 * e,
+                a.epsilon_l1,
+                b.epsilon_l1,
+                a.volume,
+                b.volume
+            );
+            e *= 2;
+        }
+    }
+}
