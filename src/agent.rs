@@ -257,10 +257,14 @@ impl Agent {
 /// `agents[a].field`.
 pub(crate) fn validate_agents(agents: &[Agent], contacts: usize) -> Result<(), InputError> {
     let mut owner: Vec<Option<usize>> = vec![None; contacts];
+    // Each name's first agent (a scan of the earlier ones made 80 000
+    // agents take 30 s).
+    let mut named: std::collections::HashMap<&str, usize> =
+        std::collections::HashMap::with_capacity(agents.len());
     for (a, agent) in agents.iter().enumerate() {
         let at = format!("agents[{a}]");
         agent.validate(contacts).map_err(|e| e.within(&at))?;
-        if let Some(first) = agents[..a].iter().position(|b| b.name == agent.name) {
+        if let Some(&first) = named.get(agent.name.as_str()) {
             return Err(InputError::new(
                 format!("{at}.name"),
                 InputErrorKind::Repeated {
@@ -269,6 +273,7 @@ pub(crate) fn validate_agents(agents: &[Agent], contacts: usize) -> Result<(), I
                 },
             ));
         }
+        named.insert(&agent.name, a);
         for (j, &i) in agent.contacts.iter().enumerate() {
             if let Some(first) = owner[i] {
                 let first = if first == a {

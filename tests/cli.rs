@@ -1089,3 +1089,125 @@ fn batch_resume_keeps_only_lines_that_answer_their_problems() {
         );
     }
 }
+
+#[test]
+fn the_analytic_comparison_reads_right_for_every_load() {
+    // The bundled tripod under no load, a pure couple and with its friction
+    // taken away: no NaN% or -inf% saving, and a frictionless finger that
+    // needs tangential force is said to lack friction, not to pull (its
+    // analytic normal forces are positive). The report's verdict agrees.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
+    )
+    .unwrap();
+    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let variant = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = base.clone();
+        edit(&mut v);
+        let path = dir.path().join(format!("{name}.json"));
+        std::fs::write(&path, v.to_string()).unwrap();
+        path.display().to_string()
+    };
+    let zero = variant("zero", &|v| {
+        v["external_wrench"] = serde_json::json!({"force": [0, 0, 0]})
+    });
+    let couple = variant("couple", &|v| {
+        v["external_wrench"] = serde_json::json!({"force": [0, 0, 0], "torque": [0, 0, 0.1]})
+    });
+    let frictionless = variant("frictionless", &|v| {
+        for c in v["contacts"].as_array_mut().unwrap() {
+            c["model"] = "frictionless".into();
+            c.as_object_mut().unwrap().remove("friction");
+            c.as_object_mut().unwrap().remove("torsional_friction");
+        }
+    });
+    for f in [&zero, &couple, &frictionless] {
+        let r = run(&["solve", f]);
+        assert!(r.code <= 1, "{f}: {}", r.stderr);
+        assert!(
+            !r.stdout.contains("NaN") && !r.stdout.contains("inf%"),
+            "{f}:\n{}",
+            r.stdout
+        );
+    }
+    let r = run(&["solve", &frictionless]);
+    assert!(
+        r.stdout
+            .contains("contact 0 (it needs friction and has none)"),
+        "{}",
+        r.stdout
+    );
+    assert!(!r.stdout.contains("pull"), "{}", r.stdout);
+    let r = run(&["solve", &couple]);
+    assert!(
+        r.stdout.contains("friction with no normal force"),
+        "{}",
+        r.stdout
+    );
+    let r = run(&["solve", &zero]);
+    assert!(
+        r.stdout.contains("it holds without slipping"),
+        "{}",
+        r.stdout
+    );
+    let out = dir.path().join("report");
+    let (problems, out) = (dir.path().display().to_string(), out.display().to_string());
+    let r = run(&[
+        "report",
+        "--problems",
+        &problems,
+        "--out",
+        &out,
+        "--repeat",
+        "1",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let md = std::fs::read_to_string(Path::new(&out).join("report.md")).unwrap();
+    assert!(!md.contains("NaN"), "{md}");
+    let row = |name: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert!(
+        row("frictionless").contains("slips") && !row("frictionless").contains("pulls"),
+        "{}",
+        row("frictionless")
+    );
+    assert!(row("zero").contains("holds"), "{}", row("zero"));
+}
+
+#[test]
+fn every_command_exits_1_on_solver_trouble() {
+    // The bundled tripod with one soft finger of torsional coefficient
+    // 1e20 m: beyond what either engine resolves (tests/degenerate.rs),
+    // so a solver failure, which solve, rank, bench and locate all report
+    // with exit 1 (rank, bench and locate once exited 0). Should the
+    // engines learn to solve it, this test needs a harder input.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["contacts"][0]["model"] = "soft".into();
+    v["contacts"][0]["torsional_friction"] = 1e20.into();
+    let f = dir.path().join("spin.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let f = f.display().to_string();
+    let r = run(&["solve", &f, "--json"]);
+    assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("\"solver_failure\""), "{}", r.stdout);
+    for args in [
+        vec!["rank", &f, "problems/tripod_sphere.json"],
+        vec!["rank", &f, "problems/tripod_sphere.json", "--json"],
+        vec!["bench", &f, "--repeat", "1"],
+        vec!["locate", &f],
+        vec!["locate", &f, "--json"],
+    ] {
+        let r = run(&args);
+        assert_eq!(r.code, 1, "{args:?}: {}{}", r.stdout, r.stderr);
+    }
+}

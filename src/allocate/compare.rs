@@ -20,7 +20,8 @@ pub struct AnalyticComparison {
     pub optimum_normal_sum: Option<Real>,
     /// `(analytic − optimum) / analytic` normal-force sums: the fraction of
     /// squeezing the optimum saves (negative where the analytic allocation
-    /// squeezes less, which it can only do by slipping or pulling).
+    /// squeezes less, which it can only do by slipping or pulling); `None`
+    /// without an optimum or where the analytic sum is not positive.
     pub saving: Option<Real>,
     /// The largest difference (N) between the tangential forces §5 assigns
     /// at the optimum's normal forces and torsions,
@@ -36,6 +37,14 @@ pub struct AnalyticComparison {
     pub broken_limits: Vec<(usize, AgentLimit)>,
 }
 
+/// The fraction of squeezing the optimum saves against the analytic
+/// allocation, `(analytic − optimum) / analytic` (normal-force sums, N);
+/// `None` where the analytic sum is not positive (a zero load's, or one
+/// that pulls), so no NaN or infinite percentage is ever shown.
+pub fn saving(analytic_normal_sum: Real, optimum_normal_sum: Real) -> Option<Real> {
+    (analytic_normal_sum > 0.0 && analytic_normal_sum.is_finite())
+        .then(|| (analytic_normal_sum - optimum_normal_sum) / analytic_normal_sum)
+}
 /// Compares `allocation` (of three contacts holding the object against
 /// `external`) with the analytic allocation. `None` unless the grasp has
 /// exactly three contacts; `Some(Err)` names the singular configuration
@@ -55,8 +64,7 @@ pub fn compare_with_analytic(
             let forces = allocation.contacts();
             let optimal = forces.len() == 3;
             let optimum_normal_sum = optimal.then(|| forces.iter().map(|c| c.normal_force).sum());
-            let saving = optimum_normal_sum
-                .map(|opt: Real| (analytic.normal_sum - opt) / analytic.normal_sum);
+            let saving = optimum_normal_sum.and_then(|opt| saving(analytic.normal_sum, opt));
             let optimum_check = optimal.then(|| {
                 let w_t = (0..3).fold(-Screw::from(*external), |w, i| {
                     let c = &forces[i];

@@ -64,7 +64,7 @@ mod verify;
 pub mod bench_support;
 
 pub use closure::{FORCE_CLOSURE_TOL, ForceClosure, force_closure, min_friction_for_closure};
-pub use compare::{AnalyticComparison, compare_with_analytic};
+pub use compare::{AnalyticComparison, compare_with_analytic, saving};
 pub use dispatch::allocate;
 pub use family::{Disturbance, MAX_DISTURBANCE_WRENCHES, WorstCase, worst_case};
 pub use rank::{Candidate, Ranked, Ranking, Standing, rank};

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use screwgrasp::Real;
-use screwgrasp::allocate::{Allocation, Settings, allocate};
+use screwgrasp::allocate::{Allocation, Settings, Status, allocate};
 use screwgrasp::problem::Problem;
 use serde::Serialize;
 
@@ -80,6 +80,7 @@ struct BenchLine {
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let mut out = Out::new();
+    let mut exit = Exit::Done;
     for file in &args.files {
         let problem = read_problem(file)?;
         let t = time_problem(&problem, file, args.repeat)?;
@@ -95,8 +96,11 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             path: t.allocation.solver.path.name(),
             status: t.allocation.status.name(),
         };
+        if matches!(t.allocation.status, Status::SolverFailure(_)) {
+            exit = Exit::SolverFailure;
+        }
         out.line(serde_json::to_string(&line).map_err(|e| Failure::Internal(e.to_string()))?)?;
         out.flush()?;
     }
-    Ok(Exit::Done)
+    Ok(exit)
 }

@@ -49,11 +49,22 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         )));
     };
     let finger = p.grasp.contacts().get(2).unwrap_or(first).model;
+    // Exit 1 where a candidate's allocation ran into solver trouble.
+    let troubled = result.candidates.iter().any(|c| {
+        c.allocation
+            .as_ref()
+            .is_some_and(|a| a.status == "solver_failure")
+    });
+    let exit = if troubled {
+        Exit::SolverFailure
+    } else {
+        Exit::Done
+    };
     let mut out = Out::new();
     if args.json {
         out.json(&result)?;
         out.flush()?;
-        return Ok(Exit::Done);
+        return Ok(exit);
     }
     if let Some(name) = &p.name {
         out.line(name)?;
@@ -101,10 +112,15 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             if c.force_closure { "yes" } else { "no" }
         ))?;
         if let Some(a) = &c.allocation {
-            let value = worst_value(a, a.cause.as_deref().unwrap_or_default());
-            let unit = p.task.objective.unit();
+            // A value with its unit; without one, the cause stands alone.
+            let value = match a.cause.as_deref() {
+                Some(cause) if a.worst_value.is_none() && a.lower_bound.is_none() => {
+                    cause.to_string()
+                }
+                _ => format!("{} {}", worst_value(a, ""), p.task.objective.unit()),
+            };
             out.line(format!(
-                "    {}  {value} {unit} ({}, place {})",
+                "    {}  {value} ({}, place {})",
                 a.objective, a.status, a.place
             ))?;
         }
@@ -117,5 +133,5 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         ))?;
     }
     out.flush()?;
-    Ok(Exit::Done)
+    Ok(exit)
 }

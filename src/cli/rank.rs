@@ -35,11 +35,21 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     // Candidates of different objectives: `<file>: objective: ...`.
     let out_data = RankingOut::new(&problems, &Settings::default())
         .map_err(|e| Failure::Input(e.to_string()))?;
+    // Exit 1 where a candidate ran into solver trouble, as `batch` does.
+    let exit = if out_data
+        .candidates
+        .iter()
+        .any(|c| c.status == "solver_failure")
+    {
+        Exit::SolverFailure
+    } else {
+        Exit::Done
+    };
     let mut out = Out::new();
     if args.json {
         out.json(&out_data)?;
         out.flush()?;
-        return Ok(Exit::Done);
+        return Ok(exit);
     }
     let unit = problems
         .first()
@@ -72,5 +82,5 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         out_data.programs_solved, out_data.loads
     ))?;
     out.flush()?;
-    Ok(Exit::Done)
+    Ok(exit)
 }

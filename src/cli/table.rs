@@ -180,16 +180,14 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
             let sum = an.normal_sum.unwrap_or(Real::NAN);
             let saving = a
                 .normal_sum()
-                .map(|opt| {
+                .and_then(|opt| screwgrasp::allocate::saving(sum, opt))
+                .map(|fraction| {
                     let by = if problem.task.friction_margin > 0.0 {
                         "using friction up to the margin"
                     } else {
                         "using friction to its limit"
                     };
-                    format!(
-                        "; the optimum needs {:.1}% less, {by}",
-                        100.0 * (sum - opt) / sum
-                    )
+                    format!("; the optimum needs {:.1}% less, {by}", 100.0 * fraction)
                 })
                 .unwrap_or_default();
             lines.push(format!(
@@ -197,15 +195,25 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                 num(sum)
             ));
             if let (Some(usage), Some(normal)) = (an.friction_usage, an.normal_forces) {
+                // No usage: a normal force that is not positive, or
+                // tangential force at a contact without friction.
+                let margin = problem.task.friction_margin;
                 let slips: Vec<String> = usage
                     .iter()
+                    .zip(normal)
+                    .zip(problem.grasp.contacts())
                     .enumerate()
-                    .filter_map(|(i, u)| match u {
-                        Some(u) if *u > 1.0 => {
-                            Some(format!("contact {i} ({:.0}% of its friction)", u * 100.0))
-                        }
-                        None => Some(format!("contact {i} (it would have to pull)")),
-                        _ => None,
+                    .filter_map(|(i, ((u, n), c))| {
+                        let why = match u {
+                            Some(u) if *u > 1.0 => format!("{:.0}% of its friction", u * 100.0),
+                            Some(_) => return None,
+                            None if n < 0.0 => "it would have to pull".to_string(),
+                            None if c.model.limits(margin).0 == 0.0 => {
+                                "it needs friction and has none".to_string()
+                            }
+                            None => "friction with no normal force".to_string(),
+                        };
+                        Some(format!("contact {i} ({why})"))
                     })
                     .collect();
                 let limits: Vec<String> = problem

@@ -75,10 +75,17 @@ fn models(p: &Problem) -> String {
 fn analytic_verdict(p: &Problem, c: &screwgrasp::allocate::AnalyticComparison) -> String {
     let a = &c.analytic;
     let mut broken = Vec::new();
-    if a.friction_usage.iter().any(|u| u.is_some_and(|u| u > 1.0)) {
+    // A usage above 1 slips; none at all (friction needed where there is
+    // no normal force, or no friction) cannot hold either.
+    let slips = a
+        .friction_usage
+        .iter()
+        .zip(a.normal_forces)
+        .any(|(u, n)| u.map_or(n >= 0.0, |u| u > 1.0));
+    if slips {
         broken.push("slips");
     }
-    if a.normal_forces.iter().any(|n| *n <= 0.0) {
+    if a.normal_forces.iter().any(|n| *n < 0.0) {
         broken.push("pulls");
     }
     let outside = p
@@ -396,7 +403,7 @@ fn problems_section(
     let mut blocks = vec![
         Block::Heading(1, "Problems".into()),
         Block::Paragraph(format!(
-            "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); the engine that answered (structured: screwgrasp's own interior-point method); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits.",
+            "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); the engine that answered (structured: screwgrasp's own interior-point method); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits; saving % is shown against a positive analytic sum only.",
             shown(dir)
         )),
         Block::Table(
