@@ -20,7 +20,11 @@ fn main() -> ExitCode {
         Ok(code) => code.into(),
         Err(cli::Failure::BrokenPipe) => ExitCode::SUCCESS,
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "screwgrasp: {e}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "screwgrasp: {}",
+                cli::one_line(&e.to_string())
+            );
             e.exit_code().into()
         }
     }

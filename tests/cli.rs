@@ -1211,3 +1211,54 @@ fn every_command_exits_1_on_solver_trouble() {
         assert_eq!(r.code, 1, "{args:?}: {}{}", r.stdout, r.stderr);
     }
 }
+
+#[test]
+fn errors_echoing_the_input_stay_one_short_line() {
+    // Names from the file are echoed in errors: a newline or an escape
+    // sequence in them once split the line or reached the terminal, and a
+    // 100 000-character model name made a 100 000-character line.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
+    )
+    .unwrap();
+    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut key = base.clone();
+    key["a\nb\u{1b}[31m"] = 1.into();
+    let mut model = base.clone();
+    model["contacts"][1]["model"] = "\u{1b}[2Jpoint\nsecond line".into();
+    let mut long = base;
+    long["contacts"][2]["model"] = "k".repeat(100_000).into();
+    for (name, v, field) in [
+        ("key", key, "a\\nb\\u{1b}[31m"),
+        ("model", model, "contacts[1].model"),
+        ("long", long, "contacts[2].model"),
+    ] {
+        let f = dir.path().join(format!("{name}.json"));
+        std::fs::write(&f, v.to_string()).unwrap();
+        let f = f.display().to_string();
+        for (args, text) in [
+            (vec!["solve", &f], "stderr"),
+            (vec!["validate", &f], "stdout"),
+        ] {
+            let r = run(&args);
+            assert_eq!(r.code, 2, "{args:?}");
+            let said = if text == "stderr" {
+                &r.stderr
+            } else {
+                &r.stdout
+            };
+            assert_eq!(said.lines().count(), 1, "{args:?}: {said:?}");
+            assert!(
+                !said.trim_end().chars().any(char::is_control),
+                "{args:?}: {said:?}"
+            );
+            assert!(
+                said.chars().count() < 600,
+                "{args:?}: {} characters",
+                said.len()
+            );
+            assert!(said.contains(field), "{args:?}: {said:?}");
+        }
+    }
+}

@@ -125,6 +125,36 @@ pub fn read_problem(file: &std::path::Path) -> Result<Problem, Failure> {
     Ok(Problem::from_file(file)?)
 }
 
+/// A message made fit for one line of a terminal: control characters
+/// (newlines, escape sequences) written out as escapes, and a message
+/// longer than 480 characters (a megabyte-long unknown key echoed back)
+/// cut in the middle, keeping where it starts (the file and field) and how
+/// it ends.
+pub fn one_line(message: &str) -> String {
+    const HEAD: usize = 360;
+    const TAIL: usize = 120;
+    let escaped: String = message
+        .chars()
+        .flat_map(|c| -> Box<dyn Iterator<Item = char>> {
+            if c.is_control() {
+                Box::new(c.escape_default())
+            } else {
+                Box::new(std::iter::once(c))
+            }
+        })
+        .collect();
+    let count = escaped.chars().count();
+    if count <= HEAD + TAIL {
+        return escaped;
+    }
+    let head: String = escaped.chars().take(HEAD).collect();
+    let tail: String = escaped.chars().skip(count - TAIL).collect();
+    format!(
+        "{head}… ({} characters left out) …{tail}",
+        count - HEAD - TAIL
+    )
+}
+
 /// A path argument as shown in messages.
 pub fn shown(p: &std::path::Path) -> String {
     p.display().to_string()

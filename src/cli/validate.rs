@@ -2,7 +2,7 @@
 
 use screwgrasp::problem::Problem;
 
-use super::{Exit, Failure, Out, shown};
+use super::{Exit, Failure, Out, one_line, shown};
 
 /// Check problem files: prints `FILE: ok`, or `FILE: <what is wrong>` once
 /// for every error in the file, on stdout; exits 2 if any is invalid.
@@ -19,10 +19,10 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let mut exit = Exit::Done;
     for file in &args.files {
         match Problem::from_file(file) {
-            Ok(_) => out.line(format!("{}: ok", shown(file)))?,
+            Ok(_) => out.line(one_line(&format!("{}: ok", shown(file))))?,
             Err(e) => {
                 for line in e.lines() {
-                    out.line(line)?;
+                    out.line(one_line(&line))?;
                 }
                 exit = Exit::InvalidInput;
             }
