@@ -33,6 +33,10 @@ pub const CONE_TOL: Real = 1e-9;
 /// its terms' magnitudes.
 pub const CERTIFICATE_TOL: Real = 1e-9;
 
+/// The share of the velocities' sizes that counts as their rounding in the
+/// certificate check: with [`CERTIFICATE_TOL`], 1e-13 of them.
+const ROUNDING: Real = 1e-4;
+
 /// What [`check_forces`] found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForceCheck {
@@ -303,7 +307,7 @@ fn certificate_terms(
     let mut total = p_ext;
     // The load's power is measured against the sizes of its two terms, not
     // their sum: where they cancel, the sum is rounding.
-    let mut magnitude = external.force.norm() * v_c.norm() + torque_c.norm() * omega.norm();
+    let mut magnitude = external.force.abs().dot(&v_c.abs()) + torque_c.abs().dot(&omega.abs());
     let mut limits = Vec::new();
     // Per contact: the agent's joint velocity at the point, and its ρ.
     let mut joint_velocity = vec![Vector3::zeros(); grasp.len()];
@@ -343,7 +347,12 @@ fn certificate_terms(
             }
         }
     }
-    let mut speed = omega.norm() * length;
+    // The speed scale starts at `|ω| L`, and at the rounding of the twist's
+    // velocities moved from the origin to the centroid (positions of 5e83
+    // m once made a rounding error, times μ = 5e83, look like a proof's
+    // flaw).
+    let moved = twist.linear.norm() + omega.norm() * center.norm();
+    let mut speed = (omega.norm() * length).max(ROUNDING * moved);
     // Per contact: its least power per newton `c_i`, and its parts: the
     // tangential speed `|h_t|` and the spin about the normal `ν · ω`.
     let mut least_power = Vec::with_capacity(grasp.len());
@@ -415,11 +424,12 @@ fn certificate_terms(
 /// zero (it neither takes out nor earns power): below zero by at most
 /// `ε S + μ'_i min(|h_t|, ε S) + γ'_i min(|ν_i · ω|, ε |ω|)`, above by at
 /// most `ε S (1 + μ'_i) + γ'_i ε |ω|`.
-/// The speed scale `S` is the largest of `|h_i| + ρ_a` over the contacts
-/// and `|ω| L`, with `L` the problem's length scale (also for contacts that
-/// all coincide). The sum must exceed zero by
+/// The speed scale `S` is the largest of `|h_i| + ρ_a` over the contacts,
+/// `|ω| L`, with `L` the problem's length scale (also for contacts that
+/// all coincide), and 1e-4 of `|v(0)| + |ω| |c|` (the velocities' rounding
+/// when moved from the origin to the centroid `c`). The sum must exceed zero by
 /// [`CERTIFICATE_TOL`] of the terms' magnitudes, the load's power counting
-/// as `|f| |v(c)| + |τ(c)| |ω|` (about the centroid `c`).
+/// as `Σ_k |f_k v_k(c)| + |τ_k(c) ω_k|` (about the centroid `c`).
 pub fn check_certificate(
     grasp: &Grasp,
     external: &Wrench,

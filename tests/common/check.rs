@@ -316,8 +316,9 @@ pub fn assert_verified(
 /// The power argument, written here independently: does `twist` prove
 /// that no admissible contact forces balance `w`? A contact's least power
 /// per newton of normal force that an error of 1e-9 in the twist (of `S`,
-/// its largest speed at the contacts or `|ω| L`, in velocities; of `|ω|`
-/// in `ω`) could bring to zero counts as zero; the total must exceed zero
+/// its largest speed at the contacts, `|ω| L` or 1e-4 of `|v(0)| + |ω|
+/// max |p_i|`, in velocities; of `|ω|` in `ω`) could bring to zero counts
+/// as zero; the total must exceed zero
 /// by 1e-9 of its terms.
 pub fn certificate_holds(grasp: &Grasp, w: &Wrench, margin: Real, twist: &Twist) -> bool {
     escape_holds(grasp, w, margin, twist, &[])
@@ -344,7 +345,7 @@ fn escape_holds(
     let p_ext = w.force.dot(&v_origin) + w.torque.dot(&omega);
     let mut total = p_ext;
     // Against the sizes of the load's terms: their sum may be rounding.
-    let mut size = w.force.norm() * v_origin.norm() + w.torque.norm() * omega.norm();
+    let mut size = w.force.abs().dot(&v_origin.abs()) + w.torque.abs().dot(&omega.abs());
     let mut relative = vec![Vector3::zeros(); grasp.len()];
     let mut rho = vec![0.0; grasp.len()];
     for (a, m) in motions.iter().enumerate() {
@@ -388,7 +389,14 @@ fn escape_holds(
         }
     }
     let l = length_scale(grasp, w);
-    let mut speed: Real = omega.norm() * l;
+    // At least the rounding of velocities computed about the origin:
+    // 1e-13 (with the 1e-9 below) of the sizes that cancel in them.
+    let reach = grasp
+        .contacts()
+        .iter()
+        .map(|c| c.position.norm())
+        .fold(0.0, Real::max);
+    let mut speed: Real = (omega.norm() * l).max(1e-4 * (v_origin.norm() + omega.norm() * reach));
     let mut per_contact = Vec::new();
     for (i, c) in grasp.contacts().iter().enumerate() {
         // The contact point's velocity, relative to its finger's tip.
