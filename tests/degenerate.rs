@@ -482,12 +482,12 @@ fn huge_files_are_refused_without_reading_them() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("more than the 64 MiB"), "{err}");
-    // A million contacts written compactly (under the size limit): read,
-    // then refused by the contact limit, as one line, without trouble.
-    let million = dir.path().join("million.json");
+    // 200 000 contacts written compactly (under the size and value
+    // limits): read, then refused by the contact limit, as one line.
+    let many = dir.path().join("many.json");
     let contact = r#"{"position":[0,0,0],"normal":[0,0,1],"friction":0}"#;
     let mut text = String::from(r#"{"external_wrench":{"force":[0,0,-1]},"contacts":["#);
-    for i in 0..1_000_000 {
+    for i in 0..200_000 {
         if i > 0 {
             text.push(',');
         }
@@ -495,15 +495,31 @@ fn huge_files_are_refused_without_reading_them() {
     }
     text.push_str("]}");
     assert!(text.len() < 64 * 1024 * 1024);
-    std::fs::write(&million, text).unwrap();
-    let out = bin().args(["solve"]).arg(&million).output().unwrap();
+    std::fs::write(&many, text).unwrap();
+    let out = bin().args(["solve"]).arg(&many).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("contacts: has 1000000 entries, more than the limit of 100000"),
+        err.contains("contacts: has 200000 entries, more than the limit of 100000"),
         "{err}"
     );
     assert_eq!(err.lines().count(), 1);
+    // 64 MiB of tiny disturbance wrenches (3.7 million, each a few JSON
+    // values): refused by the count of values as it reads, in well under a
+    // gigabyte (it once built all 3.4 GB of them before any limit).
+    let tiny = dir.path().join("tiny.json");
+    let head = r#"{"contacts":[{"position":[0,0,0],"normal":[0,0,1],"model":"frictionless"}],"external_wrench":{"force":[0,0,-1]},"disturbance":{"wrenches":["#;
+    let item = r#"{"force":[0,0,0]},"#;
+    let n = (64 * 1024 * 1024 - head.len() - 100) / item.len();
+    let text = format!("{head}{}{}]}}}}", item.repeat(n), r#"{"force":[0,0,0]}"#);
+    std::fs::write(&tiny, &text).unwrap();
+    let out = bin().args(["validate"]).arg(&tiny).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("more than 5000000 JSON values"), "{said}");
+    let (code, kib) = exit_and_peak_rss_kib(&["solve".as_ref(), tiny.as_os_str()]);
+    assert_eq!(code, 2);
+    assert!(kib < 1_200_000, "peak RSS {kib} KiB");
     // JSON nested ten thousand deep: a parse error, not a stack overflow.
     let deep = dir.path().join("deep.json");
     std::fs::write(

@@ -663,10 +663,31 @@ fn short_path(path: String) -> String {
 /// key twice is an error (`contacts[0]: duplicate field `friction``): a
 /// plain `Value` keeps the last, so a file that says two things would get
 /// an answer to one of them without a word.
+///
+/// Every value read spends one of [`MAX_VALUES`]: a 64 MiB file of tiny
+/// objects once took 3.4 GB as a `Value` before any count was checked.
 struct Strict(Value);
+
+/// The most JSON values (numbers, strings, arrays, objects, ...) a problem
+/// file may hold: twice the largest problem the limits allow (100 000 fully
+/// specified contacts and 100 000 disturbance wrenches are about 2.4
+/// million), so reading one stays within about half a gigabyte.
+pub const MAX_VALUES: usize = 5_000_000;
+
+thread_local! {
+    /// The values the document being read may still hold.
+    static BUDGET: std::cell::Cell<usize> = const { std::cell::Cell::new(MAX_VALUES) };
+}
 
 impl<'de> serde::Deserialize<'de> for Strict {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Strict, D::Error> {
+        let left = BUDGET.with(|b| b.get());
+        if left == 0 {
+            return Err(serde::de::Error::custom(format_args!(
+                "more than {MAX_VALUES} JSON values, beyond any problem the limits allow"
+            )));
+        }
+        BUDGET.with(|b| b.set(left - 1));
         d.deserialize_any(StrictVisitor).map(Strict)
     }
 }
@@ -743,6 +764,7 @@ impl Problem {
     pub fn from_json(text: &str) -> Result<Problem, ProblemError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut de = serde_json::Deserializer::from_str(text);
+        BUDGET.with(|b| b.set(MAX_VALUES));
         let doc: Value = match serde_path_to_error::deserialize(&mut de) {
             Ok(Strict(doc)) => doc,
             Err(err) => {
