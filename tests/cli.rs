@@ -1262,3 +1262,34 @@ fn errors_echoing_the_input_stay_one_short_line() {
         }
     }
 }
+
+#[test]
+fn validate_reports_agent_errors_beside_contact_errors() {
+    // A bad contact once hid every error of the agents (checked only on a
+    // valid grasp); they are now checked against the contacts the file
+    // lists.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
+    )
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["contacts"][0]["friction"] = (-1.0).into();
+    v["agents"] = serde_json::json!([{"name": "a", "contacts": [7]}]);
+    let f = dir.path().join("both.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let r = run(&["validate", &f.display().to_string()]);
+    assert_eq!(r.code, 2);
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    assert_eq!(lines.len(), 2, "{}", r.stdout);
+    assert!(
+        lines[0].contains("contacts[0].friction: must be >= 0"),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        lines[1].contains("agents[0].contacts[0]: index 7 is out of range"),
+        "{}",
+        r.stdout
+    );
+}

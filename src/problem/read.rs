@@ -24,7 +24,7 @@ use std::path::Path as FsPath;
 use serde_json::{Map, Value};
 
 use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
-use crate::agent::{Agent, JointModel};
+use crate::agent::{Agent, JointModel, validate_agents};
 use crate::allocate::{Disturbance, Objective, Task};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
@@ -592,6 +592,14 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
     let grasp = match (grasp, agents) {
         (Some(g), Some(agents)) if agents.is_empty() => Some(g),
         (Some(g), Some(agents)) => walk.take("", g.with_agents(agents)),
+        (None, Some(agents)) => {
+            // A bad contact hides no agent error: the agents are checked
+            // against the number of contacts the file lists.
+            if let (Some(Value::Array(items)), false) = (map.get("contacts"), agents.is_empty()) {
+                walk.take("", validate_agents(&agents, items.len()));
+            }
+            None
+        }
         _ => None,
     };
     let external = match map.get("external_wrench") {
