@@ -157,11 +157,13 @@ fn the_structured_method_agrees_with_clarabel_on_the_same_programs() {
             }
             (Status::Infeasible(_), Status::Infeasible(_)) => infeasible += 1,
             (Status::SolverFailure(_), _) => {
-                // Not concluded alone: auto hands over, and its answer holds.
+                // Not concluded alone: auto hands over (or concludes by
+                // another of its routes, contact generation or the other
+                // formulation), and its answer holds, with clarabel's status.
                 let auto = solve(&grasp, &w, &task, path, EngineChoice::Auto);
                 assert_answer(&grasp, &w, &task, &auto, false, &what);
                 assert_eq!(auto.status.name(), theirs.status.name(), "{what}");
-                assert_eq!(auto.solver.engine, Engine::Clarabel, "{what}");
+                assert_ne!(auto.solver.engine, Engine::None, "{what}");
                 handed_over += 1;
             }
             (_, Status::SolverFailure(_)) => clarabel_trouble += 1,

@@ -33,6 +33,14 @@ pub const CONE_TOL: Real = 1e-9;
 /// its terms' magnitudes.
 pub const CERTIFICATE_TOL: Real = 1e-9;
 
+/// How far below zero, in [`CERTIFICATE_TOL`] of the speed scale, a
+/// contact's least power per newton may fall and count as zero: a tenth,
+/// so that a certificate we give holds under any check with the tolerance
+/// 1e-9 of a speed scale (an independent reviewer's, with another speed
+/// scale, refused 37 of 264 at the full tolerance, with `c_i` 1.0 to 1.6
+/// times it below zero).
+const BELOW: Real = 0.1;
+
 /// The share of the velocities' sizes that counts as their rounding in the
 /// certificate check: with [`CERTIFICATE_TOL`], 1e-13 of them.
 const ROUNDING: Real = 1e-4;
@@ -373,14 +381,15 @@ fn certificate_terms(
     let spin_slack = CERTIFICATE_TOL * omega.norm();
     for (c, (mut ci, ht, spin)) in grasp.contacts().iter().zip(least_power) {
         // How far an error of the tolerance in the twist could move `c_i`:
-        // up by the normal speed's share and by the friction terms only as
-        // far as they can shrink (a spin of exactly zero cannot shrink, so
-        // a torsional coefficient of 1e20 m excuses nothing), down by all
-        // three. Within that of zero, `c_i` is zero: it takes out no power,
-        // and earns none (a lower bound of 1e24 N times a rounding error is
-        // no proof).
+        // up by the normal speed's share, and by a friction term only where
+        // its speed is itself within the tolerance of zero (then it may be
+        // nothing but rounding times μ = 5e83; a spin of exactly zero
+        // excuses nothing, however large γ); down by all three. Within that
+        // of zero, `c_i` is zero: it takes out no power, and earns none (a
+        // lower bound of 1e24 N times a rounding error is no proof).
         let (mu, gamma) = c.model.limits(friction_margin);
-        let up = slack + mu * ht.min(slack) + gamma * spin.min(spin_slack);
+        let noise = |speed: Real, tol: Real| if speed <= tol { speed } else { 0.0 };
+        let up = BELOW * slack + mu * noise(ht, slack) + gamma * noise(spin, spin_slack);
         let down = slack * (1.0 + mu) + gamma * spin_slack;
         if (ci < 0.0 && ci >= -up) || (ci > 0.0 && ci <= down) {
             ci = 0.0;
@@ -422,7 +431,8 @@ fn certificate_terms(
 /// power. With `ε` = [`CERTIFICATE_TOL`], a `c_i` that an error of `ε S` in
 /// the velocities and of `ε |ω|` in `ω` could bring to zero is taken as
 /// zero (it neither takes out nor earns power): below zero by at most
-/// `ε S + μ'_i min(|h_t|, ε S) + γ'_i min(|ν_i · ω|, ε |ω|)`, above by at
+/// `0.1 ε S`, plus `μ'_i |h_t|` where `|h_t| ≤ ε S` and `γ'_i |ν_i · ω|` where
+/// `|ν_i · ω| ≤ ε |ω|` (speeds that may be rounding alone); above by at
 /// most `ε S (1 + μ'_i) + γ'_i ε |ω|`.
 /// The speed scale `S` is the largest of `|h_i| + ρ_a` over the contacts,
 /// `|ω| L`, with `L` the problem's length scale (also for contacts that

@@ -315,11 +315,12 @@ pub fn assert_verified(
 
 /// The power argument, written here independently: does `twist` prove
 /// that no admissible contact forces balance `w`? A contact's least power
-/// per newton of normal force that an error of 1e-9 in the twist (of `S`,
-/// its largest speed at the contacts, `|ω| L` or 1e-4 of `|v(0)| + |ω|
-/// max |p_i|`, in velocities; of `|ω|` in `ω`) could bring to zero counts
-/// as zero; the total must exceed zero
-/// by 1e-9 of its terms.
+/// per newton of normal force within 1e-9 of `S` of zero (`S` its largest
+/// speed at the contacts, `|ω| L` or 1e-4 of `|v(0)| + |ω| max |p_i|`),
+/// its friction terms left out where their speed is itself within 1e-9 of
+/// `S` (or of `|ω|`, for the spin) of zero, counts as zero; a positive one
+/// within what such an error could take away earns nothing; the total
+/// must exceed zero by 1e-9 of its terms.
 pub fn certificate_holds(grasp: &Grasp, w: &Wrench, margin: Real, twist: &Twist) -> bool {
     escape_holds(grasp, w, margin, twist, &[])
 }
@@ -419,10 +420,11 @@ fn escape_holds(
     let eps_w = 1e-9 * omega.norm();
     for (least, (mu, gamma, gt, spin), lo, hi) in per_contact {
         // What an error of 1e-9 in the twist could do to it: raise it by
-        // the normal part and by as much as the friction terms can shrink,
-        // lower it by all of them. Within that of zero: no power taken out,
-        // none earned.
-        let rise = eps_v + mu * gt.min(eps_v) + gamma * spin.min(eps_w);
+        // the normal part, and by a friction term whose speed is itself
+        // within that error of zero; lower it by all of them. Within that
+        // of zero: no power taken out, none earned.
+        let tiny = |x: Real, e: Real| if x <= e { x } else { 0.0 };
+        let rise = eps_v + mu * tiny(gt, eps_v) + gamma * tiny(spin, eps_w);
         let fall = eps_v + mu * eps_v + gamma * eps_w;
         let least = if (-rise..=fall).contains(&least) {
             0.0
