@@ -38,6 +38,12 @@ fn run(args: &[&str]) -> Run {
     }
 }
 
+/// The bundled tripod as JSON, for tests that write variants of it.
+fn bundled_tripod() -> serde_json::Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn golden_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
@@ -1097,11 +1103,7 @@ fn the_analytic_comparison_reads_right_for_every_load() {
     // needs tangential force is said to lack friction, not to pull (its
     // analytic normal forces are positive). The report's verdict agrees.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
-    )
-    .unwrap();
-    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let base = bundled_tripod();
     let variant = |name: &str, edit: &dyn Fn(&mut serde_json::Value)| {
         let mut v = base.clone();
         edit(&mut v);
@@ -1187,11 +1189,7 @@ fn every_command_exits_1_on_solver_trouble() {
     // with exit 1 (rank, bench and locate once exited 0). Should the
     // engines learn to solve it, this test needs a harder input.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = bundled_tripod();
     v["contacts"][0]["model"] = "soft".into();
     v["contacts"][0]["torsional_friction"] = 1e20.into();
     let f = dir.path().join("spin.json");
@@ -1218,11 +1216,7 @@ fn errors_echoing_the_input_stay_one_short_line() {
     // sequence in them once split the line or reached the terminal, and a
     // 100 000-character model name made a 100 000-character line.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
-    )
-    .unwrap();
-    let base: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let base = bundled_tripod();
     let mut key = base.clone();
     key["a\nb\u{1b}[31m"] = 1.into();
     let mut model = base.clone();
@@ -1269,11 +1263,7 @@ fn validate_reports_agent_errors_beside_contact_errors() {
     // valid grasp); they are now checked against the contacts the file
     // lists.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
-    )
-    .unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v = bundled_tripod();
     v["contacts"][0]["friction"] = (-1.0).into();
     v["agents"] = serde_json::json!([{"name": "a", "contacts": [7]}]);
     let f = dir.path().join("both.json");

@@ -133,16 +133,14 @@ pub fn read_problem(file: &std::path::Path) -> Result<Problem, Failure> {
 pub fn one_line(message: &str) -> String {
     const HEAD: usize = 360;
     const TAIL: usize = 120;
-    let escaped: String = message
-        .chars()
-        .flat_map(|c| -> Box<dyn Iterator<Item = char>> {
-            if c.is_control() {
-                Box::new(c.escape_default())
-            } else {
-                Box::new(std::iter::once(c))
-            }
-        })
-        .collect();
+    let mut escaped = String::with_capacity(message.len());
+    for c in message.chars() {
+        if c.is_control() {
+            escaped.extend(c.escape_default());
+        } else {
+            escaped.push(c);
+        }
+    }
     let count = escaped.chars().count();
     if count <= HEAD + TAIL {
         return escaped;
