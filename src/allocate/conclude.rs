@@ -3,6 +3,7 @@
 //! certificate.
 
 use super::polish::polish;
+use super::refine::{Scaled, refine, refined_verified, worth_refining};
 use super::settings::{Objective, Task};
 use super::solution::{AgentMotion, Certificate, ContactForce, Optimum, SolverTrouble, Status};
 use super::verify::{
@@ -71,18 +72,59 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
         return Status::SolverFailure(SolverTrouble::UnverifiedSolution { violation: 1.0 });
     }
     let w = ctx.wrench();
-    let attempt = |snap: Real| {
-        let mut x = locals.clone();
-        polish(&ctx.contacts, &ctx.rows, &w, &mut x, snap);
-        let forces = contact_forces(ctx, &x);
+    let check = |x: &[Local]| {
+        let forces = contact_forces(ctx, x);
         let check = check_forces(ctx.grasp, ctx.external, ctx.task.friction_margin, &forces);
         (forces, check)
     };
-    let (mut forces, mut check) = attempt(CONE_TOL);
-    if !check.passes() {
-        (forces, check) = attempt(0.0);
+    let attempt = |snap: Real| {
+        let mut x = locals.clone();
+        polish(&ctx.contacts, &ctx.rows, &w, &mut x, snap);
+        let (forces, check) = check(&x);
+        (x, forces, check)
+    };
+    let (mut x, mut forces, mut verified) = attempt(CONE_TOL);
+    if !verified.passes() {
+        (x, forces, verified) = attempt(0.0);
     }
-    verdict(ctx, forces, &check)
+    // Where the polish cost objective, or the forces dwarf the load (a grasp
+    // near its critical friction), the refinement on the active set may
+    // find a better point: from the polished answer and from the engine's,
+    // with full and with damped Newton steps (each found answers the others
+    // missed); a point is kept only if it passes the check well inside its
+    // tolerance and has the lower objective.
+    let objective = ctx.task.objective;
+    let before = objective_value(objective, &contact_forces(ctx, &locals));
+    let top = forces.iter().map(|c| c.normal_force).fold(0.0, Real::max);
+    let after = objective_value(objective, &forces);
+    if verified.passes() && worth_refining(before, after, top, ctx.scaling.force) {
+        let scaled = Scaled {
+            contacts: &ctx.contacts,
+            rows: &ctx.rows,
+            wrench: w,
+            objective,
+        };
+        let polished = std::mem::take(&mut x);
+        let starts = [
+            (&polished, false),
+            (&polished, true),
+            (&locals, false),
+            (&locals, true),
+        ];
+        for (start, damped) in starts {
+            let Some(mut better) = refine(scaled, start, damped) else {
+                continue;
+            };
+            polish(&ctx.contacts, &ctx.rows, &w, &mut better, 0.0);
+            let (f, c) = check(&better);
+            if refined_verified(&c)
+                && objective_value(objective, &f) < objective_value(objective, &forces)
+            {
+                (forces, verified) = (f, c);
+            }
+        }
+    }
+    verdict(ctx, forces, &verified)
 }
 
 /// The status of SI contact forces already polished (a support's, padded

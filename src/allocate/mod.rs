@@ -52,6 +52,7 @@ mod polish;
 mod program;
 mod pyramid;
 mod rank;
+mod refine;
 mod reusable;
 mod screw;
 mod settings;

@@ -38,8 +38,9 @@ type M4 = SMatrix<Real, 4, 4>;
 
 /// A contact within this fraction of the largest normal force of its
 /// cone's boundary (or of a bound, or of the apex) counts as on it: its
-/// correction stays in the boundary's tangent plane.
-const ACTIVE: Real = 1e-7;
+/// correction stays in the boundary's tangent plane. The refinement
+/// ([`super::refine`]) takes the same active set.
+pub(crate) const ACTIVE: Real = 1e-7;
 
 /// Onto the cone and the bounds, with the coordinates outside `mask` zero.
 fn project(c: &ScaledContact, mask: &Local, v: &mut Local) {

@@ -16,11 +16,22 @@ use crate::scaled::{force_scale, length_scale};
 use crate::spatial::Wrench;
 
 /// The largest equilibrium residual an `optimal` answer may have, relative
-/// to the problem's force scale (forces) and force scale times length
-/// scale (torques); see [`ForceCheck`]. Two orders of magnitude above what
+/// to the load's force scale (forces) and force scale times length scale
+/// (torques), or to [`BALANCE_ROUNDING`] of the largest contact force where
+/// that is larger; see [`ForceCheck`]. Two orders of magnitude above what
 /// the polish leaves (about 1e-15), two below what any engine's
 /// tolerances would leave unpolished.
 pub const EQUILIBRIUM_TOL: Real = 1e-9;
+
+/// Forces far beyond the load (near critical friction) cannot sum to
+/// better than their rounding: the equilibrium residual is measured
+/// against the load's force scale or this fraction of the largest contact
+/// force, whichever is larger. With [`EQUILIBRIUM_TOL`], a residual of
+/// 1e-13 of the largest force (some 500 roundings) is allowed, so forces
+/// up to 1e4 times the load are held to 1e-9 of the load itself. (Measured
+/// against the largest force alone, an answer with forces of 6.5e10 N
+/// passed with 20 N of a 21 N load unbalanced.)
+pub const BALANCE_ROUNDING: Real = 1e-4;
 
 /// The largest cone or bound violation an `optimal` answer may have,
 /// relative to the force scale (as [`EQUILIBRIUM_TOL`]).
@@ -51,9 +62,10 @@ pub struct ForceCheck {
     /// The largest absolute component of `Σ w_i + w_ext` (N or N·m about
     /// the origin): the `residual` of the solution format.
     pub residual: Real,
-    /// The equilibrium residual, relative: force components over the force
-    /// scale, torque components (about the contacts' centroid) over the
-    /// force scale times the length scale.
+    /// The equilibrium residual, relative: force components over the
+    /// load's force scale (or [`BALANCE_ROUNDING`] of the largest contact
+    /// force, if larger), torque components (about the contacts' centroid)
+    /// over that times the length scale.
     pub equilibrium: Real,
     /// The worst cone, bound or tangency violation over the force scale.
     pub cone: Real,
@@ -108,7 +120,8 @@ pub fn check_forces(
         f_sum += f;
         m_sum += (c.position - center).cross(&f) + nu * x.torsion;
     }
-    let force_scale = force_scale(grasp, external, &center, length).max(worst_force);
+    let load_scale = force_scale(grasp, external, &center, length);
+    let force_scale = load_scale.max(worst_force);
     let mut cone: Real = if forces.len() == grasp.len() {
         0.0
     } else {
@@ -146,7 +159,8 @@ pub fn check_forces(
     } else {
         Real::INFINITY
     };
-    let equilibrium = (f_sum.amax() / force_scale).max(m_sum.amax() / (force_scale * length));
+    let balance_scale = load_scale.max(BALANCE_ROUNDING * worst_force);
+    let equilibrium = (f_sum.amax() / balance_scale).max(m_sum.amax() / (balance_scale * length));
     let residual = forces
         .iter()
         .zip(grasp.contacts())

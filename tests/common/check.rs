@@ -14,7 +14,9 @@
 //! contacts coincide the larger of `γ` and the load's lever `|τ(c)| / |f|`,
 //! else 1 m. The force scale `F` is the largest of `|f_ext|`,
 //! `|τ_ext(c)| / L`, the lower bounds and the returned contact forces.
-//! Forces are judged against `F`, torques against `F L`.
+//! Forces are judged against `F`, torques against `F L`; except the
+//! equilibrium residual, judged against the load's part of `F` (not the
+//! returned forces), or 1e-4 of the largest force where that is larger.
 #![allow(dead_code)]
 // Matrix entries read best as index loops.
 #![allow(clippy::needless_range_loop)]
@@ -109,11 +111,17 @@ pub fn measure(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) -> Measur
     let l = length_scale(grasp, w);
     let torque_c = w.torque - c0.cross(&w.force);
     let lo = cs.iter().map(|c| c.min_normal_force).fold(0.0, Real::max);
-    let f = opt
+    let load = w.force.norm().max(torque_c.norm() / l).max(lo);
+    let largest = opt
         .contacts
         .iter()
         .map(|x| x.force.norm())
-        .fold(w.force.norm().max(torque_c.norm() / l).max(lo), Real::max);
+        .fold(0.0, Real::max);
+    let f = load.max(largest);
+    // Equilibrium is judged against the load, not against forces far beyond
+    // it: only their rounding (1e-13 of the largest, with the 1e-9 the
+    // tests allow) may stand in for it.
+    let balance = load.max(1e-4 * largest);
     if f == 0.0 {
         // No load, no bound, no force: exact, or not at all.
         let idle = opt
@@ -176,7 +184,7 @@ pub fn measure(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) -> Measur
             consistency = consistency.max((usage.min(1.0) - x.friction_usage).abs() * f);
         }
     }
-    let equilibrium = (fsum.amax() / f).max(msum.amax() / (f * l));
+    let equilibrium = (fsum.amax() / balance).max(msum.amax() / (balance * l));
     let reach = 1.0 + c0.norm() / l;
     let residual = about_origin.force.amax().max(about_origin.torque.amax());
     consistency = consistency.max((residual - opt.residual).abs() / reach);

@@ -1,0 +1,83 @@
+//! Grasps near their critical friction: the friction coefficient within
+//! 1e-2 to 1e-9 of the least that holds the load, so that the optimal
+//! forces are 1e2 to 1e10 times the load and an interior-point answer's
+//! last digits turn into squeeze. Each was found by an independent
+//! reviewer's reference (its own cone program, friction shrunk by 1e-13 to
+//! 1e-8 so that its answer, pushed onto the exact cones, is feasible for
+//! the file: an upper bound on the optimum).
+//!
+//! Judged here: the answer is verified by the tests' own checker (which
+//! holds equilibrium to 1e-9 of the load, not of forces that dwarf it),
+//! and its objective is at most the reviewer's feasible value (any lower
+//! verified value is nearer the optimum). Before the refinement on the
+//! active set (`src/allocate/refine.rs`) these came out 1.5e-7 to 6.7e-6
+//! above those values; before the equilibrium was judged against the load,
+//! four of the last group were called optimal with up to 96 % of the load
+//! unbalanced.
+
+mod common;
+
+use common::assert_verified;
+use screwgrasp::allocate::{EngineChoice, Settings, Status, allocate};
+use screwgrasp::{Problem, Real};
+
+fn load(name: &str) -> Problem {
+    let path = format!("tests/near_critical/{name}.json");
+    Problem::from_file(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `(file, an independent feasible point's objective)`. The last is no
+/// bound but the reference's own optimum at clarabel's 1e-12 (1e-9 is
+/// allowed above it).
+const SUBOPTIMAL_BEFORE: [(&str, Real); 7] = [
+    ("soft_min_force_norm_a", 822_620_848.8),
+    ("soft_min_force_norm_b", 1_867.680_063),
+    ("min_force_norm_c", 7_845_110.68),
+    ("tiny_mu_min_max_normal", 1_558_579.997),
+    ("min_max_normal_deep", 3_792_593.34),
+    ("mu_074_deep", 2_634.951_59),
+    (
+        "two_soft_fingers_1pct",
+        1_010_873.056_060_345 * (1.0 + 1e-9),
+    ),
+];
+
+#[test]
+fn optima_near_critical_friction_are_as_low_as_an_independent_feasible_point() {
+    for (name, bound) in SUBOPTIMAL_BEFORE {
+        let p = load(name);
+        for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
+            let settings = Settings::default().with_engine(engine);
+            let a = allocate(&p.grasp, &p.external, &p.task, &settings)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let Status::Optimal(opt) = &a.status else {
+                panic!("{name}: {:?}", a.status);
+            };
+            assert_verified(&p.grasp, &p.external, &p.task, &a, 1e-9, name);
+            assert!(
+                opt.objective_value <= bound,
+                "{name} ({:?}): {} above the independent {bound} by {:.2e}",
+                engine,
+                opt.objective_value,
+                opt.objective_value / bound - 1.0
+            );
+        }
+    }
+}
+
+#[test]
+fn forces_beyond_any_rounding_of_the_load_are_not_called_balanced() {
+    for name in [
+        "imbalance_mu2e-10",
+        "imbalance_ref_infeasible",
+        "imbalance_mu2e-9",
+        "imbalance_mu057",
+    ] {
+        let p = load(name);
+        let a = allocate(&p.grasp, &p.external, &p.task, &Settings::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Optimal only if the load itself balances to 1e-9; infeasible or a
+        // solver failure are honest answers at these sizes.
+        common::assert_answer(&p.grasp, &p.external, &p.task, &a, true, name);
+    }
+}
