@@ -53,6 +53,12 @@ pub const MAX_CONE_EDGES: usize = 64;
 /// 9 s for the 6561 of four.
 pub const MAX_HULL_POINTS: usize = 1_000;
 
+/// The largest [`MetricsSettings::linf_points`] accepted: a million points
+/// of six numbers are 48 MB before Qhull's own structures (and hours of
+/// its time); a larger setting is an input error, not an allocation that
+/// aborts the process.
+pub const MAX_LINF_POINTS: usize = 1_000_000;
+
 /// A wrench in the metrics' coordinates: force (N per unit normal force)
 /// and torque about the origin over the torque scale.
 pub type Point6 = [Real; 6];
@@ -69,8 +75,9 @@ pub struct MetricsSettings {
     /// The friction margin `s`: every limit used at `(1 − s)` of its value.
     pub friction_margin: Real,
     /// The most points of the L∞ space to build (default
-    /// [`MAX_HULL_POINTS`]; 0 never builds it): a grasp planner scoring
-    /// many grasps may want ε (L1) without L∞'s cost.
+    /// [`MAX_HULL_POINTS`], at most [`MAX_LINF_POINTS`]; 0 never builds
+    /// it): a grasp planner scoring many grasps may want ε (L1) without
+    /// L∞'s cost.
     pub linf_points: usize,
 }
 
@@ -95,6 +102,16 @@ impl MetricsSettings {
                     value: self.cone_edges,
                     min: 3,
                     max: MAX_CONE_EDGES,
+                },
+            ));
+        }
+        if self.linf_points > MAX_LINF_POINTS {
+            return Err(InputError::new(
+                "linf_points",
+                InputErrorKind::OutOfRange {
+                    value: self.linf_points,
+                    min: 0,
+                    max: MAX_LINF_POINTS,
                 },
             ));
         }

@@ -1009,9 +1009,14 @@ fn batch_never_writes_over_its_inputs() {
     let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json");
     std::fs::copy(bundled, problems.join("tripod.json")).unwrap();
     let aliased = format!("{}/../{}", s(&problems), "grasps.jsonl");
+    // A hard link is the same file under another name (it once emptied
+    // its input): the same inode is refused too.
+    let linked = dir.path().join("linked.jsonl");
+    std::fs::hard_link(&input, &linked).unwrap();
     for (inputs, out) in [
         (s(&input), s(&input)),
         (s(&input), aliased),
+        (s(&input), s(&linked)),
         (s(&problems), s(&problems.join("tripod.json"))),
         (s(&problems), s(&problems.join("solutions.json"))),
     ] {

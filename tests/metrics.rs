@@ -591,3 +591,34 @@ fn every_cone_edge_count_gets_its_hull() {
         }
     }
 }
+
+#[test]
+fn an_l_infinity_space_past_its_cap_is_an_input_error_not_an_abort() {
+    // `--linf-points 18446744073709551615` with 64 edges once asked for
+    // 64 GB and aborted the process; past MAX_LINF_POINTS it is refused,
+    // naming the setting, and at the cap the answer comes (with L∞ unbuilt
+    // where its space is larger still).
+    let p = screwgrasp::problem::Problem::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json"),
+    )
+    .unwrap();
+    let cap = screwgrasp::metrics::MAX_LINF_POINTS;
+    for (points, refused) in [(usize::MAX, true), (cap + 1, true), (cap, false)] {
+        let s = MetricsSettings {
+            linf_points: points,
+            ..settings(3)
+        };
+        match quality_metrics(&p.grasp, &p.external, &s) {
+            Err(e) => {
+                assert!(refused, "{points}: {e}");
+                assert!(e.to_string().contains("linf_points"), "{e}");
+            }
+            Ok(m) => {
+                assert!(!refused, "{points} accepted");
+                // 4³ = 64 points: within the cap, so built (0 here: three
+                // edges per cone do not close this tripod).
+                assert!(m.epsilon_linf.is_some(), "{m:?}");
+            }
+        }
+    }
+}

@@ -131,12 +131,13 @@ fn check_output(out: &Path, inputs: &[PathBuf]) -> Result<(), Failure> {
         (Err(_), None) => return Ok(()),
     };
     let read_as_input = inputs.iter().any(|input| {
-        std::fs::canonicalize(input).is_ok_and(|i| {
-            i == target
-                || (i.is_dir()
-                    && target.parent() == Some(i.as_path())
-                    && target.extension().is_some_and(|x| x == "json"))
-        })
+        same_file(input, &target)
+            || std::fs::canonicalize(input).is_ok_and(|i| {
+                i == target
+                    || (i.is_dir()
+                        && target.parent() == Some(i.as_path())
+                        && target.extension().is_some_and(|x| x == "json"))
+            })
     });
     if read_as_input {
         return Err(Failure::Input(format!(
@@ -145,6 +146,22 @@ fn check_output(out: &Path, inputs: &[PathBuf]) -> Result<(), Failure> {
         )));
     }
     Ok(())
+}
+
+/// Whether two existing paths are one file under two names (a hard link):
+/// the same device and inode. Elsewhere than Unix, only paths compare.
+#[cfg(unix)]
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.is_file() && x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &Path, _: &Path) -> bool {
+    false
 }
 
 /// One problem to solve.

@@ -17,10 +17,22 @@ use crate::math::{Real, Vector3};
 use crate::problem::{Problem, solution_line};
 use crate::spatial::Wrench;
 
-/// Runs `f` on `threads` threads (rayon's global pool when None).
+/// The most threads a call may ask for, as the CLI's `--jobs`.
+const MAX_THREADS: usize = 1024;
+
+/// Runs `f` on `threads` threads (rayon's global pool when None); more
+/// than [`MAX_THREADS`] is an input error naming `threads`.
 fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     match threads {
         None => Ok(f()),
+        Some(n) if n > MAX_THREADS => Err(input_error(&InputError::new(
+            "threads",
+            InputErrorKind::OutOfRange {
+                value: n,
+                min: 1,
+                max: MAX_THREADS,
+            },
+        ))),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()

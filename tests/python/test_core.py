@@ -220,3 +220,17 @@ def test_a_solver_failure_is_a_status_not_an_exception():
     p = sg.read_problem(ROOT / "problems" / "hand_cylinder_five.json")
     a = sg.allocate(p.grasp, p.wrench, engine="structured", max_iterations=2)
     assert a.status == "solver_failure" and a.solver["trouble"]
+
+
+def test_a_thread_count_past_the_commands_limit_is_an_input_error():
+    # threads=2**40 once started threads without end (50 a second); past
+    # 1024, the command line's --jobs limit, it is refused, naming the field.
+    pos = np.array([[[0.05, 0, 0], [-0.05, 0, 0], [0, 0.05, 0]]])
+    nor = -pos / np.linalg.norm(pos, axis=2, keepdims=True)
+    mu = np.full((1, 3), 0.5)
+    w = np.array([[0, 0, -9.81, 0, 0, 0]])
+    for threads in [1025, 2**40]:
+        with pytest.raises(sg.InputError) as e:
+            sg.allocate_batch(pos, nor, mu, w, threads=threads)
+        assert e.value.field == "threads"
+    assert sg.allocate_batch(pos, nor, mu, w, threads=1)["status"][0] in ("optimal", "infeasible")
