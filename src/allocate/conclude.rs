@@ -94,10 +94,14 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
     // missed); a point is kept only if it passes the check well inside its
     // tolerance and has the lower objective.
     let objective = ctx.task.objective;
-    let before = objective_value(objective, &contact_forces(ctx, &locals));
-    let top = forces.iter().map(|c| c.normal_force).fold(0.0, Real::max);
-    let after = objective_value(objective, &forces);
-    if verified.passes() && worth_refining(before, after, top, ctx.scaling.force) {
+    // The engine's own objective is computed only for an answer that passed.
+    let worth = verified.passes() && {
+        let before = objective_value(objective, &contact_forces(ctx, &locals));
+        let top = forces.iter().map(|c| c.normal_force).fold(0.0, Real::max);
+        let after = objective_value(objective, &forces);
+        worth_refining(before, after, top, ctx.scaling.force)
+    };
+    if worth {
         let scaled = Scaled {
             contacts: &ctx.contacts,
             rows: &ctx.rows,

@@ -94,6 +94,14 @@ pub(crate) struct Scaled<'c> {
     pub objective: Objective,
 }
 
+/// An agent row's value `Σ_i d_i · (f_i / F)` at locals `x`.
+fn row_value(contacts: &[ScaledContact], row: &AgentRow, x: &[Local]) -> Real {
+    row.terms
+        .iter()
+        .map(|(i, d)| contacts[*i].force_coefficients(d).dot(&x[*i]))
+        .sum()
+}
+
 /// One active constraint of the restricted program.
 #[derive(Clone, Copy, Debug)]
 enum Active {
@@ -146,11 +154,7 @@ impl Restricted<'_> {
             vars += coords.len();
         }
         for (r, row) in ctx.rows.iter().enumerate() {
-            let value: Real = row
-                .terms
-                .iter()
-                .map(|(i, d)| ctx.contacts[*i].force_coefficients(d).dot(&x[*i]))
-                .sum();
+            let value = row_value(ctx.contacts, row, x);
             if value > row.bound - eta {
                 active.push(Active::Row(r));
             }
@@ -226,11 +230,7 @@ impl Restricted<'_> {
             }
         }
         for (r, row) in ctx.rows.iter().enumerate() {
-            let value: Real = row
-                .terms
-                .iter()
-                .map(|(i, d)| ctx.contacts[*i].force_coefficients(d).dot(&x[*i]))
-                .sum();
+            let value = row_value(ctx.contacts, row, x);
             if value > row.bound + eta
                 && !has(&self.active, &|a| matches!(a, Active::Row(j) if *j == r))
             {
