@@ -1158,6 +1158,24 @@ fn the_analytic_comparison_reads_right_for_every_load() {
         "{}",
         r.stdout
     );
+    // A lower bound the analytic allocation breaks makes the optimum need
+    // more, said as such (once "needs -171.4% less").
+    let squeezed = variant("squeezed", &|v| {
+        for c in v["contacts"].as_array_mut().unwrap() {
+            c["min_normal_force"] = 30.0.into();
+        }
+    });
+    let r = run(&["solve", &squeezed]);
+    let line = r
+        .stdout
+        .lines()
+        .find(|l| l.contains("analytic allocation"))
+        .unwrap_or_default();
+    assert!(
+        line.contains("% more") && !line.contains('-') && !line.contains("less"),
+        "{}",
+        r.stdout
+    );
     let out = dir.path().join("report");
     let (problems, out) = (dir.path().display().to_string(), out.display().to_string());
     let r = run(&[

@@ -187,7 +187,13 @@ pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) 
                     } else {
                         "using friction to its limit"
                     };
-                    format!("; the optimum needs {:.1}% less, {by}", 100.0 * fraction)
+                    if fraction >= 0.0 {
+                        format!("; the optimum needs {:.1}% less, {by}", 100.0 * fraction)
+                    } else {
+                        // The analytic one breaks a limit (below), or the
+                        // objective is not the normal sum.
+                        format!("; the optimum needs {:.1}% more", -100.0 * fraction)
+                    }
                 })
                 .unwrap_or_default();
             lines.push(format!(
