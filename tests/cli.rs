@@ -1306,3 +1306,35 @@ fn validate_reports_agent_errors_beside_contact_errors() {
         r.stdout
     );
 }
+
+#[test]
+fn names_from_the_file_reach_the_terminal_escaped() {
+    // A problem or agent name with an escape sequence, a carriage return or
+    // a newline once reached the terminal raw in `solve`'s, `analyze`'s and
+    // `locate`'s text: it clears screens and forges lines.
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/two_link_pinch.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(bundled).unwrap()).unwrap();
+    v["name"] = "x\u{1b}[2J\ry".into();
+    v["agents"][0]["name"] = "left\n\u{1b}[31mred".into();
+    let f = dir.path().join("names.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let f = f.display().to_string();
+    for args in [vec!["solve", &f], vec!["analyze", &f]] {
+        let r = run(&args);
+        assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+        assert!(
+            !r.stdout.contains('\u{1b}') && !r.stdout.contains('\r'),
+            "{args:?}: {:?}",
+            r.stdout
+        );
+        assert!(
+            r.stdout.contains("x\\u{1b}[2J\\ry"),
+            "{args:?}: {}",
+            r.stdout
+        );
+    }
+    let r = run(&["solve", &f]);
+    assert!(r.stdout.contains("left\\n\\u{1b}[31mred"), "{}", r.stdout);
+}

@@ -6,6 +6,7 @@ use screwgrasp::Real;
 use screwgrasp::metrics::{MetricsError, MetricsSettings};
 use screwgrasp::problem::AnalysisOut;
 
+use super::io::one_line;
 use super::table::{num, vec3};
 use super::{Exit, Failure, Out, read_problem, shown};
 
@@ -62,7 +63,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         return Ok(Exit::Done);
     }
     if let Some(name) = &p.name {
-        out.line(name)?;
+        out.line(one_line(name))?;
     }
     out.line(format!("  file              {}", shown(&args.file)))?;
     out.line(format!("  contacts          {}", p.grasp.len()))?;

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use screwgrasp::ContactModel;
 use screwgrasp::problem::LocateOut;
 
+use super::io::one_line;
 use super::table::{num, vec3, worst_value};
 use super::{Exit, Failure, Out, read_problem, shown};
 
@@ -67,7 +68,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         return Ok(exit);
     }
     if let Some(name) = &p.name {
-        out.line(name)?;
+        out.line(one_line(name))?;
     }
     out.line(format!("  file   {file}"))?;
     out.line(format!("  object {}", shape.name()))?;

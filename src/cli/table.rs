@@ -4,6 +4,8 @@ use screwgrasp::allocate::{Allocation, Certificate, Engine, Objective, Optimum, 
 use screwgrasp::problem::{Problem, RankedOut, SolutionOut};
 use screwgrasp::{Real, Vector3};
 
+use super::io::one_line;
+
 /// `x` with five significant digits, fixed notation where that reads well.
 pub fn num(x: Real) -> String {
     if x == 0.0 {
@@ -85,7 +87,7 @@ fn objective_note(problem: &Problem, objective: Objective) -> Option<String> {
 pub fn solution(file: &str, problem: &Problem, a: &Allocation, s: &SolutionOut) -> Vec<String> {
     let mut lines = Vec::new();
     if let Some(name) = &problem.name {
-        lines.push(name.clone());
+        lines.push(one_line(name));
     }
     lines.push(format!("  file       {file}"));
     let path = match a.solver.path.fallback() {
@@ -299,7 +301,7 @@ fn agents(lines: &mut Vec<String>, problem: &Problem, optimum: &Optimum) {
         let active: Vec<String> = f.active_limits.iter().map(|l| l.name()).collect();
         lines.push(format!(
             "  {:<16}  {:>12}  {:<28}  {:<17}  {}",
-            agent.name,
+            one_line(&agent.name),
             num(f.total_normal_force),
             f.joint_torques.as_deref().map_or("–".to_string(), list),
             f.joint_torque_usage.map_or("–".to_string(), bar),
@@ -322,7 +324,7 @@ fn blocking(lines: &mut Vec<String>, problem: &Problem, certificate: &Certificat
     let names: Vec<String> = certificate
         .blocking
         .iter()
-        .map(|(a, l)| format!("{} {}", agents[*a].name, l.name()))
+        .map(|(a, l)| format!("{} {}", one_line(&agents[*a].name), l.name()))
         .collect();
     lines.push(
         "  the agents' limits take part (the object need not move: the agents cannot make"
@@ -337,7 +339,7 @@ fn blocking(lines: &mut Vec<String>, problem: &Problem, certificate: &Certificat
         if let (true, Some(q)) = (named, &m.joint_velocities) {
             lines.push(format!(
                 "    {:<18}  joint velocities {} rad/s",
-                agent.name,
+                one_line(&agent.name),
                 list(q)
             ));
         }
