@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::convert::{input_error, raise, settings, task};
+use super::convert::{allocate_error, input_error, raise, settings, task};
 use crate::allocate::{Allocation, Status, allocate};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind};
@@ -63,7 +63,9 @@ fn shape(field: &str, found: &[usize], expected: &[usize]) -> PyResult<()> {
 /// origin, N·m), every contact of `model` (`point`, `soft` with
 /// `torsional_friction` `B × k` in m, or `frictionless`). Returns a dict of
 /// stacked arrays (NaN where a grasp is not optimal) and a status per
-/// grasp; an invalid grasp raises `InputError` naming `[b].contacts[i]…`.
+/// grasp; an invalid grasp raises `InputError` naming `[b].contacts[i]…`
+/// (or `[b].path` where the screw path is asked of a grasp it does not
+/// take), and `torsional_friction` with a model other than `soft` is refused.
 #[pyfunction]
 #[pyo3(signature = (positions, normals, friction, wrenches, model = "point", torsional_friction = None, objective = "min_normal_sum", friction_margin = 0.0, path = "auto", engine = "auto", threads = None))]
 #[allow(clippy::too_many_arguments)]
@@ -104,7 +106,16 @@ fn allocate_batch<'py>(
                 "torsional_friction: is required for soft contacts",
             ));
         }
-        ("point" | "frictionless", _) => {}
+        ("point" | "frictionless", Some(_)) => {
+            // As the problem format: a torsional coefficient on a contact
+            // that has no torsion is refused, not silently ignored.
+            return Err(raise(
+                "torsional_friction",
+                "NotForModel",
+                &format!("torsional_friction: is only for soft contacts, not {model} ones"),
+            ));
+        }
+        ("point" | "frictionless", None) => {}
         (other, _) => {
             return Err(input_error(&InputError::new(
                 "model",
@@ -147,14 +158,21 @@ fn allocate_batch<'py>(
             .map_err(|e| input_error(&e.within(&format!("{at}.external_wrench"))))?;
         problems.push((contacts, wrench));
     }
-    let solved: Vec<Option<Allocation>> = py.detach(|| {
-        on_threads(threads, || {
-            problems
-                .par_iter()
-                .map(|(g, w)| allocate(g, w, &t, &s).ok())
-                .collect()
-        })
-    })?;
+    // A call that cannot start (the screw path asked of a grasp it does not
+    // apply to) raises, as `allocate` does, naming the grasp.
+    let solved: Vec<Allocation> = py
+        .detach(|| {
+            on_threads(threads, || {
+                problems
+                    .par_iter()
+                    .map(|(g, w)| allocate(g, w, &t, &s))
+                    .collect::<Vec<_>>()
+            })
+        })?
+        .into_iter()
+        .enumerate()
+        .map(|(g, a)| a.map_err(|e| allocate_error(&e, &format!("[{g}]"))))
+        .collect::<PyResult<_>>()?;
     let nan = Real::NAN;
     let mut forces = Array3::from_elem((b, k, 3), nan);
     let mut tangential = Array3::from_elem((b, k, 3), nan);
@@ -167,10 +185,6 @@ fn allocate_batch<'py>(
     let mut iterations = Array1::from_elem(b, 0i64);
     let mut status = Vec::with_capacity(b);
     for (g, a) in solved.iter().enumerate() {
-        let Some(a) = a else {
-            status.push("invalid_input");
-            continue;
-        };
         status.push(a.status.name());
         iterations[g] = i64::from(a.solver.iterations);
         match &a.status {

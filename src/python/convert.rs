@@ -37,15 +37,24 @@ pub(crate) fn raise(field: &str, kind: &str, message: &str) -> PyErr {
     err
 }
 
-/// The error of a call that could not start.
-pub(crate) fn allocate_error(e: &AllocateError) -> PyErr {
+/// The error of a call that could not start; `within` prefixes the field
+/// (`[g]` for a batch's grasp `g`, empty otherwise).
+pub(crate) fn allocate_error(e: &AllocateError, within: &str) -> PyErr {
     match e {
-        AllocateError::Input(e) => input_error(e),
-        AllocateError::ScrewPathUnavailable(reason) => raise(
-            "path",
-            "ScrewPathUnavailable",
-            &format!("path: the screw path does not apply: {reason}"),
-        ),
+        AllocateError::Input(e) if within.is_empty() => input_error(e),
+        AllocateError::Input(e) => input_error(&e.clone().within(within)),
+        AllocateError::ScrewPathUnavailable(reason) => {
+            let field = if within.is_empty() {
+                "path".to_string()
+            } else {
+                format!("{within}.path")
+            };
+            raise(
+                &field,
+                "ScrewPathUnavailable",
+                &format!("{field}: the screw path does not apply: {reason}"),
+            )
+        }
     }
 }
 

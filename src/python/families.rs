@@ -74,7 +74,7 @@ fn py_worst_case<'py>(
     let g = &grasp.inner;
     let wc = py
         .detach(|| worst_case(g, &w, &d, &t, &s))
-        .map_err(|e| allocate_error(&e))?;
+        .map_err(|e| allocate_error(&e, ""))?;
     let out = PyDict::new(py);
     out.set_item("status", wc.allocation.status.name())?;
     out.set_item("objective_value", wc.value)?;
@@ -166,7 +166,7 @@ fn py_rank<'py>(
         .collect();
     let out = py
         .detach(|| RankingOut::new(&named, &s))
-        .map_err(|e| allocate_error(&e))?;
+        .map_err(|e| allocate_error(&e, ""))?;
     to_py(py, &out)
 }
 

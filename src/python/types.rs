@@ -477,7 +477,7 @@ fn py_allocate(
     let g = &grasp.inner;
     let a = py
         .detach(|| allocate(g, &w, &t, &s))
-        .map_err(|e| allocate_error(&e))?;
+        .map_err(|e| allocate_error(&e, ""))?;
     Ok(PyAllocation::new(a, g))
 }
 
@@ -502,8 +502,8 @@ impl PyReusable {
     ) -> PyResult<PyReusable> {
         let t = task(objective, friction_margin)?;
         let s = settings(path, engine, max_iterations)?;
-        let inner =
-            ReusableAllocator::new(grasp.inner.clone(), t, s).map_err(|e| allocate_error(&e))?;
+        let inner = ReusableAllocator::new(grasp.inner.clone(), t, s)
+            .map_err(|e| allocate_error(&e, ""))?;
         Ok(PyReusable { inner })
     }
 
@@ -513,7 +513,7 @@ impl PyReusable {
         let inner = &mut self.inner;
         let a = py
             .detach(|| inner.solve(&w))
-            .map_err(|e| allocate_error(&e))?;
+            .map_err(|e| allocate_error(&e, ""))?;
         Ok(PyAllocation::new(a, self.inner.grasp()))
     }
 }
@@ -652,7 +652,7 @@ fn solve<'py>(
     let p = &problem.inner;
     let answer = py
         .detach(|| p.answer(&p.task, &s))
-        .map_err(|e| allocate_error(&e))?;
+        .map_err(|e| allocate_error(&e, ""))?;
     to_py(py, &SolutionOut::of(p, &answer))
 }
 

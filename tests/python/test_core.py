@@ -234,3 +234,21 @@ def test_a_thread_count_past_the_commands_limit_is_an_input_error():
             sg.allocate_batch(pos, nor, mu, w, threads=threads)
         assert e.value.field == "threads"
     assert sg.allocate_batch(pos, nor, mu, w, threads=1)["status"][0] in ("optimal", "infeasible")
+
+
+def test_batch_refusals_raise_as_allocate_does():
+    # The screw path asked of four contacts once came back as a status
+    # "invalid_input" with no message (allocate raises); a torsional
+    # coefficient beside point contacts was silently ignored (the file format
+    # refuses it).
+    pos = np.array([[[0.05, 0, 0], [-0.05, 0, 0], [0, 0.05, 0], [0, -0.05, 0]]])
+    nor = -pos / np.linalg.norm(pos, axis=2, keepdims=True)
+    mu = np.full((1, 4), 0.5)
+    w = np.array([[0, 0, -9.81, 0, 0, 0]])
+    with pytest.raises(sg.InputError) as e:
+        sg.allocate_batch(pos, nor, mu, w, path="screw")
+    assert e.value.field == "[0].path"
+    with pytest.raises(sg.InputError) as e:
+        sg.allocate_batch(pos, nor, mu, w, model="point", torsional_friction=np.full((1, 4), 0.01))
+    assert e.value.field == "torsional_friction"
+    assert sg.allocate_batch(pos, nor, mu, w)["status"][0] == "optimal"
