@@ -109,6 +109,16 @@ pub enum InputErrorKind {
         /// That bound.
         bound: Real,
     },
+    /// A disturbance that, added to the nominal load, takes a load
+    /// component out of the range of [`InputErrorKind::Magnitude`].
+    #[error(
+        "with external_wrench puts a load component at {}, outside 0 or magnitudes 1e-100 to 1e100",
+        shown(*.value)
+    )]
+    LoadOutOfRange {
+        /// The component of `external_wrench + d`.
+        value: Real,
+    },
     /// A count outside the range the tool accepts.
     #[error("must be from {min} to {max}, got {value}")]
     OutOfRange {

@@ -328,9 +328,9 @@ fn disturbances_round_trip_and_bad_ones_name_their_field() {
         assert_eq!(again, p, "{name}");
     }
     let base = r#"{"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1], "friction": 0.5}],
-        "external_wrench": {"force": [0, 0, -1]}, "disturbance": "#;
+        "external_wrench": {"force": [0, 0, -1e99]}, "disturbance": "#;
     type Kind = fn(&InputErrorKind) -> bool;
-    let cases: [(&str, &str, Kind); 6] = [
+    let cases: [(&str, &str, Kind); 8] = [
         (
             r#"{"force_half_widths": [1, -1, 0]}"#,
             "disturbance.force_half_widths[1]",
@@ -358,6 +358,19 @@ fn disturbances_round_trip_and_bad_ones_name_their_field() {
             r#"{"force_half_width": [1, 1, 1]}"#,
             "disturbance.force_half_width",
             |k| matches!(k, InputErrorKind::UnknownField { .. }),
+        ),
+        // Widths and offsets that are valid alone but put a load past 1e100
+        // (once refused by `solve` as the external wrench's fault, while
+        // `validate` said ok and `analyze` solved).
+        (
+            r#"{"force_half_widths": [0, 0, 1e100]}"#,
+            "disturbance.force_half_widths[2]",
+            |k| matches!(k, InputErrorKind::LoadOutOfRange { .. }),
+        ),
+        (
+            r#"{"wrenches": [{"force": [0, 0, 0]}, {"force": [0, 0, -1e100], "torque": [0, 1, 0]}]}"#,
+            "disturbance.wrenches[1].force[2]",
+            |k| matches!(k, InputErrorKind::LoadOutOfRange { .. }),
         ),
     ];
     for (d, field, kind) in cases {

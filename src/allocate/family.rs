@@ -108,6 +108,37 @@ impl Disturbance {
         }
     }
 
+    /// [`Disturbance::validate`], and every load `nominal + d` in range
+    /// (each component 0 or of magnitude 1e-100 to 1e100, as a wrench's):
+    /// an error names the half width (`force_half_widths[2]`) or the listed
+    /// component (`wrenches[3].torque[0]`) that takes a load out of it.
+    pub fn validate_loads(&self, nominal: &Wrench) -> Result<(), InputError> {
+        self.validate()?;
+        let base = [nominal.force, nominal.torque];
+        for (j, d) in self.offsets().iter().enumerate() {
+            for (part, (name, v)) in [("force", d.force), ("torque", d.torque)]
+                .into_iter()
+                .enumerate()
+            {
+                for k in 0..3 {
+                    let value = base[part][k] + v[k];
+                    if crate::math::in_range(value) {
+                        continue;
+                    }
+                    let field = match self {
+                        Disturbance::Box { .. } => format!("{name}_half_widths[{k}]"),
+                        Disturbance::List(_) => format!("wrenches[{j}].{name}[{k}]"),
+                    };
+                    return Err(InputError::new(
+                        &field,
+                        InputErrorKind::LoadOutOfRange { value },
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The offsets `d`: a box's vertices (every sign pattern of its
     /// non-zero half widths, the first with every sign positive), or the
     /// list as given.
@@ -246,7 +277,7 @@ pub fn worst_case(
     settings: &Settings,
 ) -> Result<WorstCase, AllocateError> {
     disturbance
-        .validate()
+        .validate_loads(external)
         .map_err(|e| AllocateError::Input(e.within("disturbance")))?;
     let mut family = Family::new(grasp, external, disturbance, task, settings)?;
     while family.step()? {}

@@ -631,6 +631,12 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
         None => Some(None),
         Some(v) => disturbance(&mut walk, v).map(Some),
     };
+    // The loads the disturbance makes must be wrenches too.
+    if let (Some(w), Some(Some(d))) = (&external, &disturbance) {
+        if let Err(e) = d.validate_loads(w) {
+            walk.errors.push(e.within("disturbance"));
+        }
+    }
     match (name, grasp, external, task, object, disturbance) {
         (Some(name), Some(grasp), Some(external), Some(task), Some(object), Some(disturbance))
             if walk.errors.is_empty() =>
