@@ -1338,3 +1338,46 @@ fn names_from_the_file_reach_the_terminal_escaped() {
     let r = run(&["solve", &f]);
     assert!(r.stdout.contains("left\\n\\u{1b}[31mred"), "{}", r.stdout);
 }
+
+#[test]
+fn bench_and_report_answer_what_solve_answers_for_a_disturbance() {
+    // The bundled tripod with 20 N finger limits and a listed extra 100 N
+    // down: the nominal load is held, the heavier one is not. `solve` says
+    // infeasible; `bench` said optimal and `report` "holds" (both solved
+    // the nominal load alone).
+    let dir = tempfile::tempdir().unwrap();
+    let mut v = bundled_tripod();
+    for c in v["contacts"].as_array_mut().unwrap() {
+        c["max_normal_force"] = 20.0.into();
+    }
+    v["disturbance"] =
+        serde_json::json!({"wrenches": [{"force": [0, 0, 0]}, {"force": [0, 0, -100]}]});
+    let f = dir.path().join("heavier.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let f = f.display().to_string();
+    let solved: serde_json::Value =
+        serde_json::from_str(&run(&["solve", &f, "--json"]).stdout).unwrap();
+    assert_eq!(solved["status"], "infeasible");
+    let r = run(&["bench", &f, "--repeat", "1"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let line: serde_json::Value = serde_json::from_str(r.stdout.trim()).unwrap();
+    assert_eq!(line["status"], "infeasible", "{}", r.stdout);
+    let out = dir.path().join("report");
+    let (problems, out) = (dir.path().display().to_string(), out.display().to_string());
+    let r = run(&[
+        "report",
+        "--problems",
+        &problems,
+        "--out",
+        &out,
+        "--repeat",
+        "1",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let md = std::fs::read_to_string(Path::new(&out).join("report.md")).unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| heavier"))
+        .unwrap_or_else(|| panic!("{md}"));
+    assert!(row.contains("infeasible"), "{row}");
+}

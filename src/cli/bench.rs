@@ -4,14 +4,15 @@ use std::path::Path;
 use std::time::Instant;
 
 use screwgrasp::Real;
-use screwgrasp::allocate::{Allocation, Settings, Status, allocate};
-use screwgrasp::problem::Problem;
+use screwgrasp::allocate::{Settings, Status};
+use screwgrasp::problem::{Answer, Problem};
 use serde::Serialize;
 
 use super::{Exit, Failure, Out, read_problem, shown};
 
 /// Time problem files in process: each is solved once to warm up, then
-/// `--repeat` times; one JSON line per file with the median and the
+/// `--repeat` times, as `solve` solves it (with a disturbance, the worst
+/// case over its loads); one JSON line per file with the median and the
 /// fastest solve. (`cargo bench` is the statistics-backed measurement.)
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  screwgrasp bench problems/*.json --repeat 200")]
@@ -29,8 +30,9 @@ pub struct Args {
 pub struct Timing {
     pub median_s: Real,
     pub min_s: Real,
-    /// The last timed solve.
-    pub allocation: Allocation,
+    /// The last timed solve: `solve`'s answer (with a disturbance, the
+    /// worst case over its loads).
+    pub answer: Answer,
 }
 
 /// Runs `f` once to warm up, then `repeat` times, timing each run: the
@@ -54,16 +56,18 @@ pub fn time_runs<T>(repeat: u32, mut f: impl FnMut() -> T) -> (Real, Real, T) {
     (median, times[0], last)
 }
 
-/// Times the allocation of `problem` with [`time_runs`].
+/// Times what `solve` does with `problem` ([`Problem::answer`]: the
+/// allocation against its load, or with a disturbance the worst case over
+/// its loads) with [`time_runs`].
 pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
     let settings = Settings::default();
-    let solve = || allocate(&problem.grasp, &problem.external, &problem.task, &settings);
+    let solve = || problem.answer(&problem.task, &settings);
     let (median_s, min_s, last) = time_runs(repeat, solve);
-    let allocation = last.map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))?;
+    let answer = last.map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))?;
     Ok(Timing {
         median_s,
         min_s,
-        allocation,
+        answer,
     })
 }
 
@@ -76,6 +80,9 @@ struct BenchLine {
     iterations: u32,
     path: &'static str,
     status: &'static str,
+    /// The loads solved (1 without a disturbance; with one, the worst
+    /// case's solved loads, the rest skipped by a bound).
+    loads: usize,
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
@@ -87,16 +94,21 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         // Seconds to the nanosecond: the clock's resolution, and what a
         // reader can use (not 0.00025071800000000003).
         let ns = |s: Real| (s * 1e9).round() / 1e9;
+        let a = t.answer.allocation();
         let line = BenchLine {
             file: shown(file),
             repeat: args.repeat,
             median_s: ns(t.median_s),
             min_s: ns(t.min_s),
-            iterations: t.allocation.solver.iterations,
-            path: t.allocation.solver.path.name(),
-            status: t.allocation.status.name(),
+            iterations: a.solver.iterations,
+            path: a.solver.path.name(),
+            status: a.status.name(),
+            loads: match &t.answer {
+                Answer::Single(_) => 1,
+                Answer::Worst(w) => w.loads_solved,
+            },
         };
-        if matches!(t.allocation.status, Status::SolverFailure(_)) {
+        if matches!(a.status, Status::SolverFailure(_)) {
             exit = Exit::SolverFailure;
         }
         out.line(serde_json::to_string(&line).map_err(|e| Failure::Internal(e.to_string()))?)?;

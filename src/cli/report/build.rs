@@ -307,8 +307,15 @@ fn problem_result(
     p: &Problem,
     t: &Timing,
 ) -> Result<ProblemResult, Failure> {
-    let a = &t.allocation;
-    let s = SolutionOut::new(p, a);
+    // What `solve` answers: with a disturbance, the worst load's allocation,
+    // compared and drawn at that load.
+    let a = t.answer.allocation();
+    let s = SolutionOut::of(p, &t.answer);
+    let at_load = Problem {
+        external: t.answer.load(p),
+        ..p.clone()
+    };
+    let p = &at_load;
     let stem = file.file_stem().map_or_else(
         || "problem".to_string(),
         |s| s.to_string_lossy().to_string(),
