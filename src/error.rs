@@ -119,6 +119,19 @@ pub enum InputErrorKind {
         /// The component of `external_wrench + d`.
         value: Real,
     },
+    /// A shape dimension so much smaller than the largest that lines cannot
+    /// be intersected with the shape in double precision.
+    #[error(
+        "is {} of the shape's largest dimension, below {}: too thin to intersect lines with",
+        shown(*.ratio),
+        shown(*.limit)
+    )]
+    TooThin {
+        /// This dimension over the largest.
+        ratio: Real,
+        /// The least ratio accepted.
+        limit: Real,
+    },
     /// A count outside the range the tool accepts.
     #[error("must be from {min} to {max}, got {value}")]
     OutOfRange {

@@ -77,7 +77,32 @@ fn positive3(field: &str, v: &Vector3) -> Result<(), InputError> {
     for (i, c) in v.iter().enumerate() {
         check_positive(&format!("{field}[{i}]"), *c)?;
     }
+    let largest = v.max();
+    for (i, c) in v.iter().enumerate() {
+        not_too_thin(&format!("{field}[{i}]"), *c, largest)?;
+    }
     Ok(())
+}
+
+/// The least ratio of a shape's dimension to its largest: a line's hits on
+/// an ellipsoid 1e-30 as thick as it is wide came out at its centre, with
+/// normals in its plane (the unit-sphere coordinates cancel). A sheet of
+/// foil a metre wide is 1e-6.
+pub const MIN_ASPECT: Real = 1e-9;
+
+fn not_too_thin(field: &str, x: Real, largest: Real) -> Result<(), InputError> {
+    let ratio = x / largest;
+    if ratio >= MIN_ASPECT {
+        Ok(())
+    } else {
+        Err(InputError::new(
+            field,
+            InputErrorKind::TooThin {
+                ratio,
+                limit: MIN_ASPECT,
+            },
+        ))
+    }
 }
 
 /// A proper rotation from a 3×3 matrix (rows), refusing anything farther than
@@ -159,6 +184,9 @@ impl Shape {
             .ok_or_else(|| InputError::new("object.axis", InputErrorKind::ZeroVector))?;
         check_positive("object.radius", radius)?;
         check_positive("object.half_height", half_height)?;
+        let largest = radius.max(half_height);
+        not_too_thin("object.radius", radius, largest)?;
+        not_too_thin("object.half_height", half_height, largest)?;
         Ok(Shape::Cylinder {
             center,
             axis,

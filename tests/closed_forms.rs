@@ -500,3 +500,47 @@ fn section3_typed_outcomes() {
         assert!(c.push_direction.dot(&c.normal) > 0.999_999);
     }
 }
+
+#[test]
+fn thin_shapes_are_intersected_right_or_refused() {
+    // An ellipsoid with radii (0.04, 1e-30, 0.04) once put both of a line's
+    // hits at its centre with normals in its plane. Down to MIN_ASPECT the
+    // hits of a line across the sheet have opposite normals across it;
+    // below, the shape is refused naming the thin dimension.
+    let r = 0.04;
+    let o = Vector3::new(0.01, -1.0, 0.005);
+    let dir = Vector3::new(0.0, 1.0, 0.0);
+    for aspect in [1e-3, 1e-6, screwgrasp::shape::MIN_ASPECT] {
+        let radii = Vector3::new(r, r * aspect, r);
+        let shapes = [
+            Shape::ellipsoid(Vector3::zeros(), radii, Rotation3::identity()).unwrap(),
+            Shape::cuboid(Vector3::zeros(), radii, Rotation3::identity()).unwrap(),
+        ];
+        for s in shapes {
+            let hits = s.line_hits(&o, &dir);
+            assert_eq!(hits.len(), 2, "{aspect}: {hits:?}");
+            let ys: Vec<Real> = hits.iter().map(|h| h.outward_normal.y).collect();
+            assert!(
+                ys[0] < -0.999 && ys[1] > 0.999,
+                "{aspect} {}: {hits:?}",
+                s.name()
+            );
+            // On the sheet, to the rounding of a line started 1 m away.
+            for h in &hits {
+                assert!(h.point.y.abs() <= r * aspect + 1e-15, "{h:?}");
+            }
+        }
+    }
+    let thin = Vector3::new(r, r * 1e-10, r);
+    for e in [
+        Shape::ellipsoid(Vector3::zeros(), thin, Rotation3::identity()).unwrap_err(),
+        Shape::cuboid(Vector3::zeros(), thin, Rotation3::identity()).unwrap_err(),
+    ] {
+        assert!(
+            e.to_string().contains("[1]") && e.to_string().contains("too thin"),
+            "{e}"
+        );
+    }
+    let e = Shape::cylinder(Vector3::zeros(), Vector3::z(), r, r * 1e-10).unwrap_err();
+    assert!(e.to_string().contains("object.half_height"), "{e}");
+}
