@@ -782,12 +782,16 @@ impl Problem {
         let doc: Value = match serde_path_to_error::deserialize(&mut de) {
             Ok(Strict(doc)) => doc,
             Err(err) => {
-                let path = short_path(err.path().to_string());
+                // `?` is serde's name for a key not yet read (`{not json`
+                // once said "?: key must be a string"): the object's path.
+                let full = err.path().to_string();
+                let known = full.strip_suffix(".?").unwrap_or(&full);
+                let path = short_path(known.to_string());
                 let inner = err.into_inner();
                 return Err(ProblemError::Syntax {
                     line: inner.line(),
                     column: inner.column(),
-                    path: (path != ".").then_some(path),
+                    path: (path != "." && path != "?").then_some(path),
                     message: bare_message(&inner),
                 });
             }

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::convert::{allocate_error, input_error, raise, settings, task};
+use super::convert::{allocate_error, count, input_error, raise, settings, task};
 use crate::allocate::{Allocation, Status, allocate};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind};
@@ -20,9 +20,11 @@ use crate::spatial::Wrench;
 /// The most threads a call may ask for, as the CLI's `--jobs`.
 const MAX_THREADS: usize = 1024;
 
-/// Runs `f` on `threads` threads (rayon's global pool when None); more
-/// than [`MAX_THREADS`] is an input error naming `threads`.
-fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+/// Runs `f` on `threads` threads (rayon's global pool when None); a
+/// negative count or more than [`MAX_THREADS`] is an input error naming
+/// `threads`.
+fn on_threads<T: Send>(threads: Option<i64>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let threads = threads.map(|n| count("threads", n)).transpose()?;
     match threads {
         None => Ok(f()),
         Some(n) if n > MAX_THREADS => Err(input_error(&InputError::new(
@@ -81,7 +83,7 @@ fn allocate_batch<'py>(
     friction_margin: Real,
     path: &str,
     engine: &str,
-    threads: Option<usize>,
+    threads: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = task(objective, friction_margin)?;
     let s = settings(path, engine, None)?;
@@ -233,8 +235,8 @@ fn solve_lines(
     py: Python<'_>,
     texts: Vec<String>,
     files: Option<Vec<String>>,
-    lines: Option<Vec<usize>>,
-    threads: Option<usize>,
+    lines: Option<Vec<i64>>,
+    threads: Option<i64>,
 ) -> PyResult<Vec<String>> {
     for (name, len) in [
         ("files", files.as_ref().map(Vec::len)),
@@ -250,6 +252,14 @@ fn solve_lines(
             )));
         }
     }
+    let lines = lines
+        .map(|l| {
+            l.iter()
+                .enumerate()
+                .map(|(k, &n)| count(&format!("lines[{k}]"), n))
+                .collect::<PyResult<Vec<_>>>()
+        })
+        .transpose()?;
     py.detach(|| {
         on_threads(threads, || {
             texts

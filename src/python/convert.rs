@@ -125,12 +125,23 @@ pub(crate) fn task(objective: &str, friction_margin: Real) -> PyResult<Task> {
     Ok(task)
 }
 
+/// A count given from Python, read signed so that a negative one is an
+/// input error naming `field` (not PyO3's `OverflowError`).
+pub(crate) fn count(field: &str, v: i64) -> PyResult<usize> {
+    usize::try_from(v).map_err(|_| {
+        input_error(&InputError::new(
+            field,
+            InputErrorKind::Negative { value: v as Real },
+        ))
+    })
+}
+
 /// Settings from a path, an engine (names as on the command line) and an
 /// iteration limit.
 pub(crate) fn settings(
     path: &str,
     engine: &str,
-    max_iterations: Option<u32>,
+    max_iterations: Option<i64>,
 ) -> PyResult<Settings> {
     let name = |field: &str, value: &str, allowed: &'static [&'static str]| {
         if allowed.contains(&value) {
@@ -155,7 +166,7 @@ pub(crate) fn settings(
         name("engine", engine, &["auto", "structured", "clarabel"])?,
     );
     if let Some(m) = max_iterations {
-        object.insert("max_iterations".into(), m.into());
+        object.insert("max_iterations".into(), count("max_iterations", m)?.into());
     }
     let settings: Settings = serde_json::from_value(serde_json::Value::Object(object))
         .map_err(|e| raise("settings", "Invalid", &e.to_string()))?;
@@ -186,4 +197,156 @@ pub(crate) fn to_py<'py, T: serde::Serialize>(
     let text = serde_json::to_string(value)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     json_to_py(py, &text)
+}
+
+/// How deep a dict handed to `Problem.from_dict` may nest (as the JSON
+/// reader's limit).
+const MAX_DEPTH: usize = 128;
+
+/// A Python value as JSON, for `Problem.from_dict`: dicts with string keys,
+/// lists and tuples, strings, booleans, ints, floats and None, and numpy
+/// scalars and arrays (through `item()` and `tolist()`). A non-finite float
+/// or a value of another type is an input error naming its path in the
+/// document (`contacts[0].friction`), where a round trip through JSON text
+/// once named a line and column of text the caller never wrote, or raised
+/// a `TypeError` for a numpy scalar.
+pub(crate) fn py_to_json(v: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    json_at(v, "", 0)
+}
+
+/// [`py_to_json`] of the value at `path`, `depth` levels down.
+fn json_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<serde_json::Value> {
+    use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+    use serde_json::Value;
+    if depth > MAX_DEPTH {
+        return Err(raise(
+            path,
+            "TooDeep",
+            &format!("{path}: nests deeper than {MAX_DEPTH} levels"),
+        ));
+    }
+    let wrong = |expected: &'static str| {
+        input_error(&InputError::new(
+            path,
+            InputErrorKind::WrongType {
+                expected,
+                found: "another Python type",
+            },
+        ))
+    };
+    if v.is_none() {
+        return Ok(Value::Null);
+    }
+    if v.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(Value::from(i));
+        }
+        if let Ok(u) = v.extract::<u64>() {
+            return Ok(Value::from(u));
+        }
+        // Beyond 64 bits: as a float, as JSON text would read it.
+        let x: Real = v.extract()?;
+        return number(x, path);
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return number(v.extract()?, path);
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(Value::String(v.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, item) in d.iter() {
+            let Ok(key) = k.extract::<String>() else {
+                return Err(wrong("a dict with string keys"));
+            };
+            let at = crate::error::join_path(path, &key);
+            map.insert(key, json_at(&item, &at, depth + 1)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.try_iter()?.collect::<PyResult<_>>()?;
+        return items
+            .iter()
+            .enumerate()
+            .map(|(i, item)| json_at(item, &format!("{path}[{i}]"), depth + 1))
+            .collect::<PyResult<Vec<_>>>()
+            .map(Value::Array);
+    }
+    // numpy: an array as nested lists, a scalar as its Python value.
+    for method in ["tolist", "item"] {
+        if v.hasattr(method)? {
+            let plain = v.call_method0(method)?;
+            if !plain.is(v) {
+                return json_at(&plain, path, depth + 1);
+            }
+        }
+    }
+    Err(wrong(
+        "a JSON value (dict, list, str, number, bool or None)",
+    ))
+}
+
+/// A float as a JSON number: finite, else an input error at `path`.
+fn number(x: Real, path: &str) -> PyResult<serde_json::Value> {
+    serde_json::Number::from_f64(x)
+        .map(serde_json::Value::Number)
+        .ok_or_else(|| {
+            input_error(&InputError::new(
+                path,
+                InputErrorKind::NotFinite { value: x },
+            ))
+        })
+}
+
+/// A flat sequence of numbers from a Python sequence or a numpy array of any
+/// numeric dtype; a nested or non-numeric value is an input error naming
+/// `field` (PyO3's own extraction raised `TypeError` for a `(1, 6)` array).
+pub(crate) fn floats(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Real>> {
+    if let Ok(v) = obj.extract::<Vec<Real>>() {
+        return Ok(v);
+    }
+    let wrong = |found: &'static str| {
+        input_error(&InputError::new(
+            field,
+            InputErrorKind::WrongType {
+                expected: "a flat list of numbers",
+                found,
+            },
+        ))
+    };
+    let py = obj.py();
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let Ok(array) = py
+        .import("numpy")?
+        .call_method("asarray", (obj,), Some(&kwargs))
+    else {
+        return Err(wrong("something that is not numbers"));
+    };
+    let ndim: usize = array.getattr("ndim")?.extract()?;
+    if ndim != 1 {
+        return Err(wrong("an array of another shape"));
+    }
+    array.call_method0("tolist")?.extract()
+}
+
+/// `position` for `from_py_with`.
+pub(crate) fn position_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
+    floats(obj, "position")
+}
+
+/// `normal` for `from_py_with`.
+pub(crate) fn normal_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
+    floats(obj, "normal")
+}
+
+/// `wrench` for `from_py_with` (named `external_wrench`, as the
+/// conversion of its six numbers names it).
+pub(crate) fn wrench_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
+    floats(obj, "external_wrench")
 }

@@ -10,6 +10,7 @@ use super::convert::{
 };
 use super::types::{PyAllocation, PyGrasp, PyProblem};
 use crate::allocate::worst_case;
+use crate::error::{InputError, InputErrorKind};
 use crate::math::Real;
 use crate::metrics::{MetricsSettings, quality_metrics};
 use crate::problem::{RankingOut, read_disturbance};
@@ -31,7 +32,7 @@ use crate::spatial::Wrench;
 fn py_worst_case<'py>(
     py: Python<'py>,
     grasp: &PyGrasp,
-    wrench: Vec<Real>,
+    #[pyo3(from_py_with = super::convert::wrench_arg)] wrench: Vec<Real>,
     force_half_widths: Option<Vec<Real>>,
     torque_half_widths: Option<Vec<Real>>,
     wrenches: Option<Vec<Vec<Real>>>,
@@ -44,12 +45,20 @@ fn py_worst_case<'py>(
     let t = task(objective, friction_margin)?;
     let s = settings(path, engine, None)?;
     // The format's `disturbance` object, read by the file reader itself.
+    // (A non-finite width would become JSON null: it is named here.)
     let mut object = serde_json::Map::new();
-    if let Some(h) = force_half_widths {
-        object.insert("force_half_widths".into(), h.into());
-    }
-    if let Some(h) = torque_half_widths {
-        object.insert("torque_half_widths".into(), h.into());
+    for (name, h) in [
+        ("force_half_widths", force_half_widths),
+        ("torque_half_widths", torque_half_widths),
+    ] {
+        let Some(h) = h else { continue };
+        if let Some((i, x)) = h.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(input_error(&InputError::new(
+                format!("disturbance.{name}[{i}]"),
+                InputErrorKind::NotFinite { value: *x },
+            )));
+        }
+        object.insert(name.into(), h.into());
     }
     if let Some(rows) = wrenches {
         let list = rows
@@ -99,25 +108,25 @@ fn py_worst_case<'py>(
 /// built up to `linf_points` points (0 skips it).
 #[pyfunction]
 #[pyo3(name = "quality_metrics")]
-#[pyo3(signature = (grasp, wrench = None, cone_edges = 8, torque_scale = None, friction_margin = 0.0, linf_points = crate::metrics::MAX_HULL_POINTS))]
+#[pyo3(signature = (grasp, wrench = None, cone_edges = 8, torque_scale = None, friction_margin = 0.0, linf_points = crate::metrics::MAX_HULL_POINTS as i64))]
 fn py_quality_metrics<'py>(
     py: Python<'py>,
     grasp: &PyGrasp,
     wrench: Option<Vec<Real>>,
-    cone_edges: usize,
+    cone_edges: i64,
     torque_scale: Option<Real>,
     friction_margin: Real,
-    linf_points: usize,
+    linf_points: i64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = match wrench {
         Some(w) => self::wrench(&w, "external_wrench")?,
         None => Wrench::ZERO,
     };
     let s = MetricsSettings {
-        cone_edges,
+        cone_edges: super::convert::count("cone_edges", cone_edges)?,
         torque_scale,
         friction_margin,
-        linf_points,
+        linf_points: super::convert::count("linf_points", linf_points)?,
     };
     let g = &grasp.inner;
     let m = py

@@ -1,12 +1,13 @@
 //! The Python classes and functions that mirror the crate's API.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    allocate_error, input_error, json_to_py, problem_error, settings, task, to_py, vec3,
+    allocate_error, count, input_error, json_to_py, normal_arg, position_arg, problem_error,
+    py_to_json, settings, task, to_py, vec3, wrench_arg,
 };
 use crate::agent::{Agent, JointModel};
 use crate::allocate::{
@@ -14,6 +15,7 @@ use crate::allocate::{
     min_friction_for_closure,
 };
 use crate::contact::{Contact, ContactModel};
+use crate::error::{InputError, InputErrorKind};
 use crate::grasp::Grasp;
 use crate::math::Real;
 use crate::problem::{AnalysisOut, LocateOut, Problem, SolutionOut};
@@ -51,8 +53,8 @@ impl PyContact {
     #[staticmethod]
     #[pyo3(signature = (position, normal, mu, min_normal_force = 0.0, max_normal_force = None))]
     fn point(
-        position: Vec<Real>,
-        normal: Vec<Real>,
+        #[pyo3(from_py_with = position_arg)] position: Vec<Real>,
+        #[pyo3(from_py_with = normal_arg)] normal: Vec<Real>,
         mu: Real,
         min_normal_force: Real,
         max_normal_force: Option<Real>,
@@ -66,8 +68,8 @@ impl PyContact {
     #[staticmethod]
     #[pyo3(signature = (position, normal, mu, gamma, min_normal_force = 0.0, max_normal_force = None))]
     fn soft(
-        position: Vec<Real>,
-        normal: Vec<Real>,
+        #[pyo3(from_py_with = position_arg)] position: Vec<Real>,
+        #[pyo3(from_py_with = normal_arg)] normal: Vec<Real>,
         mu: Real,
         gamma: Real,
         min_normal_force: Real,
@@ -84,8 +86,8 @@ impl PyContact {
     #[staticmethod]
     #[pyo3(signature = (position, normal, min_normal_force = 0.0, max_normal_force = None))]
     fn frictionless(
-        position: Vec<Real>,
-        normal: Vec<Real>,
+        #[pyo3(from_py_with = position_arg)] position: Vec<Real>,
+        #[pyo3(from_py_with = normal_arg)] normal: Vec<Real>,
         min_normal_force: Real,
         max_normal_force: Option<Real>,
     ) -> PyResult<PyContact> {
@@ -157,12 +159,27 @@ impl PyAgent {
     #[pyo3(signature = (name, contacts, max_total_normal_force = None, contact_jacobian = None, max_joint_torque = None, joint_torque_bias = None))]
     fn new(
         name: String,
-        contacts: Vec<usize>,
+        contacts: Vec<i64>,
         max_total_normal_force: Option<Real>,
-        contact_jacobian: Option<PyReadonlyArray2<'_, Real>>,
+        contact_jacobian: Option<PyArrayLike2<'_, Real, AllowTypeChange>>,
         max_joint_torque: Option<Vec<Real>>,
         joint_torque_bias: Option<Vec<Real>>,
     ) -> PyResult<PyAgent> {
+        // Indices are read signed, so that a negative one is an input error
+        // naming it (not an OverflowError); the Jacobian takes any numeric
+        // dtype (int64 and float32 arrays were a TypeError).
+        let contacts = contacts
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| {
+                usize::try_from(i).map_err(|_| {
+                    input_error(&InputError::new(
+                        format!("contacts[{k}]"),
+                        InputErrorKind::Negative { value: i as Real },
+                    ))
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
         let mut agent = Agent::new(name, contacts);
         agent.max_total_normal_force = max_total_normal_force;
         match contact_jacobian {
@@ -179,11 +196,17 @@ impl PyAgent {
                 agent.joints = Some(model);
             }
             None if max_joint_torque.is_some() || joint_torque_bias.is_some() => {
-                return Err(super::convert::raise(
-                    "max_joint_torque",
-                    "Needs",
-                    "max_joint_torque and joint_torque_bias need contact_jacobian as well",
-                ));
+                let field = if max_joint_torque.is_some() {
+                    "max_joint_torque"
+                } else {
+                    "joint_torque_bias"
+                };
+                return Err(input_error(&InputError::new(
+                    field,
+                    InputErrorKind::Needs {
+                        other: "contact_jacobian",
+                    },
+                )));
             }
             None => {}
         }
@@ -464,12 +487,12 @@ impl PyAllocation {
 fn py_allocate(
     py: Python<'_>,
     grasp: &PyGrasp,
-    wrench: Vec<Real>,
+    #[pyo3(from_py_with = wrench_arg)] wrench: Vec<Real>,
     objective: &str,
     friction_margin: Real,
     path: &str,
     engine: &str,
-    max_iterations: Option<u32>,
+    max_iterations: Option<i64>,
 ) -> PyResult<PyAllocation> {
     let w = super::convert::wrench(&wrench, "external_wrench")?;
     let t = task(objective, friction_margin)?;
@@ -498,7 +521,7 @@ impl PyReusable {
         friction_margin: Real,
         path: &str,
         engine: &str,
-        max_iterations: Option<u32>,
+        max_iterations: Option<i64>,
     ) -> PyResult<PyReusable> {
         let t = task(objective, friction_margin)?;
         let s = settings(path, engine, max_iterations)?;
@@ -508,7 +531,11 @@ impl PyReusable {
     }
 
     /// Allocates against `wrench` (six numbers, as `allocate`).
-    fn solve(&mut self, py: Python<'_>, wrench: Vec<Real>) -> PyResult<PyAllocation> {
+    fn solve(
+        &mut self,
+        py: Python<'_>,
+        #[pyo3(from_py_with = wrench_arg)] wrench: Vec<Real>,
+    ) -> PyResult<PyAllocation> {
         let w = super::convert::wrench(&wrench, "external_wrench")?;
         let inner = &mut self.inner;
         let a = py
@@ -584,9 +611,8 @@ impl PyProblem {
 
     /// A problem from its JSON object (a dict).
     #[staticmethod]
-    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<PyProblem> {
-        let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
-        PyProblem::from_json(&text)
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<PyProblem> {
+        PyProblem::from_json(&py_to_json(d)?.to_string())
     }
 
     /// The problem as format-1 JSON text.
@@ -660,19 +686,19 @@ fn solve<'py>(
 /// with `cone_edges` generators per cone and torques over `torque_scale`
 /// (m; default the contacts' spread).
 #[pyfunction]
-#[pyo3(signature = (problem, cone_edges = 8, torque_scale = None, linf_points = crate::metrics::MAX_HULL_POINTS))]
+#[pyo3(signature = (problem, cone_edges = 8, torque_scale = None, linf_points = crate::metrics::MAX_HULL_POINTS as i64))]
 fn analyze<'py>(
     py: Python<'py>,
     problem: &PyProblem,
-    cone_edges: usize,
+    cone_edges: i64,
     torque_scale: Option<Real>,
-    linf_points: usize,
+    linf_points: i64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = &problem.inner;
     let metrics = crate::metrics::MetricsSettings {
-        cone_edges,
+        cone_edges: count("cone_edges", cone_edges)?,
         torque_scale,
-        linf_points,
+        linf_points: count("linf_points", linf_points)?,
         ..Default::default()
     };
     let out = py

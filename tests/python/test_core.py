@@ -252,3 +252,42 @@ def test_batch_refusals_raise_as_allocate_does():
         sg.allocate_batch(pos, nor, mu, w, model="point", torsional_friction=np.full((1, 4), 0.01))
     assert e.value.field == "torsional_friction"
     assert sg.allocate_batch(pos, nor, mu, w)["status"][0] == "optimal"
+
+
+def test_numpy_values_and_bad_arguments_get_input_errors_naming_the_field():
+    # Each of these once raised TypeError or OverflowError without a field,
+    # or named the wrong one, or pointed at JSON text the caller never wrote.
+    base = json.loads(open(ROOT / "problems" / "tripod_sphere.json").read())
+    P = np.array([[0.05, 0, 0], [-0.025, 0.0433, 0], [-0.025, -0.0433, 0.01]])
+    grasp = sg.Grasp([sg.Contact.point(p, -p, 0.5) for p in P])
+    W = [0, 0, -9.81, 0, 0, 0]
+
+    def field_of(f):
+        with pytest.raises(sg.InputError) as e:
+            f()
+        return e.value.field
+
+    d = json.loads(json.dumps(base))
+    d["contacts"][0]["friction"] = float("nan")
+    assert field_of(lambda: sg.Problem.from_dict(d)) == "contacts[0].friction"
+    assert field_of(lambda: sg.worst_case(grasp, W, force_half_widths=[np.nan, 1, 1])) == (
+        "disturbance.force_half_widths[0]"
+    )
+    assert field_of(lambda: sg.allocate(grasp, np.zeros((1, 6)))) == "external_wrench"
+    assert field_of(lambda: sg.Contact.point(np.zeros((1, 3)), [0, 0, 1], 0.5)) == "position"
+    assert field_of(lambda: sg.allocate(grasp, W, max_iterations=-1)) == "max_iterations"
+    assert field_of(lambda: sg.quality_metrics(grasp, W, cone_edges=-1)) == "cone_edges"
+    assert field_of(lambda: sg.Agent("a", [-1])) == "contacts[0]"
+    assert field_of(lambda: sg.Agent("a", [0], joint_torque_bias=[0.1])) == "joint_torque_bias"
+    assert field_of(lambda: sg.read_problem(None)) == "source"
+    # numpy scalars, arrays and integer Jacobians are numbers like any other.
+    d = json.loads(json.dumps(base))
+    d["contacts"][0]["friction"] = np.float32(0.5)
+    d["contacts"][1]["position"] = np.array(d["contacts"][1]["position"])
+    assert sg.Problem.from_dict(d).to_dict() == sg.Problem.from_dict(base).to_dict()
+    assert sg.read_problem(json.dumps(base).encode()).to_dict() == sg.Problem.from_dict(base).to_dict()
+    ints = sg.Agent("a", [0], contact_jacobian=np.ones((3, 2), dtype=int), max_joint_torque=[5, 5])
+    floats = sg.Agent("a", [0], contact_jacobian=np.ones((3, 2)), max_joint_torque=[5, 5])
+    a = sg.allocate(sg.Grasp(grasp.contacts, [ints]), W)
+    b = sg.allocate(sg.Grasp(grasp.contacts, [floats]), W)
+    assert a.status == b.status and a.objective_value == b.objective_value

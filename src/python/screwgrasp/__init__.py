@@ -78,6 +78,14 @@ __all__ = [
 ArrayLike = Union[np.ndarray, Sequence[Any], float]
 
 
+def _input_error(field: str, kind: str, message: str) -> InputError:
+    """An :class:`InputError` raised from Python, with its field and kind."""
+    err = InputError(message)
+    err.field = field
+    err.kind = kind
+    return err
+
+
 def _floats(name: str, value: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
     """``value`` as a C-contiguous float64 array of ``shape`` (broadcast
     where numpy broadcasts), or an :class:`InputError` naming ``name``."""
@@ -85,9 +93,7 @@ def _floats(name: str, value: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
         a = np.asarray(value, dtype=np.float64)
         a = np.ascontiguousarray(np.broadcast_to(a, shape))
     except (ValueError, TypeError) as e:
-        err = InputError(f"{name}: must be numbers of shape {shape}: {e}")
-        err.field, err.kind = name, "MatrixShape"
-        raise err from None
+        raise _input_error(name, "MatrixShape", f"{name}: must be numbers of shape {shape}: {e}") from None
     return a
 
 
@@ -154,10 +160,22 @@ def allocate_batch(
     )
 
 
-def read_problem(source: Union[str, dict, "os.PathLike[str]"]) -> Problem:
-    """A format-1 problem from a dict, a JSON string, or a file path."""
+def read_problem(source: Union[str, bytes, dict, "os.PathLike[str]"]) -> Problem:
+    """A format-1 problem from a dict, a JSON string (or UTF-8 bytes), or a
+    file path. Anything else raises :class:`InputError` (field ``source``)."""
     if isinstance(source, dict):
         return Problem.from_dict(source)
+    if isinstance(source, (bytes, bytearray)):
+        try:
+            source = bytes(source).decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise _input_error("source", "NotUtf8", f"source: bytes that are not UTF-8 ({e.reason})") from e
+    if not isinstance(source, (str, os.PathLike)):
+        raise _input_error(
+            "source",
+            "WrongType",
+            f"source: expected a dict, JSON text or a file path, found {type(source).__name__}",
+        )
     text = str(source)
     if text.lstrip("\ufeff \t\r\n").startswith("{"):
         return Problem.from_json(text)
