@@ -3,7 +3,7 @@
 //! certificate.
 
 use super::polish::polish;
-use super::refine::{Scaled, refine, refined_verified, worth_refining};
+use super::refine::{AMPLIFIED, Scaled, refine, refined_verified, worth_refining};
 use super::settings::{Objective, Task};
 use super::solution::{AgentMotion, Certificate, ContactForce, Optimum, SolverTrouble, Status};
 use super::verify::{
@@ -95,13 +95,15 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
     // tolerance and has the lower objective.
     let objective = ctx.task.objective;
     // The engine's own objective is computed only for an answer that passed.
-    let worth = verified.passes() && {
-        let before = objective_value(objective, &contact_forces(ctx, &locals));
-        let top = forces.iter().map(|c| c.normal_force).fold(0.0, Real::max);
-        let after = objective_value(objective, &forces);
-        worth_refining(before, after, top, ctx.scaling.force)
+    let passed = verified.passes();
+    let top = forces.iter().map(|c| c.normal_force).fold(0.0, Real::max);
+    let before = if passed {
+        objective_value(objective, &contact_forces(ctx, &locals))
+    } else {
+        Real::NAN
     };
-    if worth {
+    let after = objective_value(objective, &forces);
+    if passed && worth_refining(before, after, top, ctx.scaling.force) {
         let scaled = Scaled {
             contacts: &ctx.contacts,
             rows: &ctx.rows,
@@ -121,10 +123,14 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
             };
             polish(&ctx.contacts, &ctx.rows, &w, &mut better, 0.0);
             let (f, c) = check(&better);
-            if refined_verified(&c)
-                && objective_value(objective, &f) < objective_value(objective, &forces)
-            {
+            let value = objective_value(objective, &f);
+            if refined_verified(&c) && value < objective_value(objective, &forces) {
                 (forces, verified) = (f, c);
+                // The polish's cost recovered, where the engine's answer is
+                // trusted (forces within AMPLIFIED of the load): done.
+                if value <= before && top <= AMPLIFIED * ctx.scaling.force {
+                    break;
+                }
             }
         }
     }

@@ -1,5 +1,5 @@
 //! Refining a polished optimum on its active set, where the polish cost
-//! objective.
+//! objective or the forces dwarf the load ([`worth_refining`]).
 //!
 //! The polish ([`super::polish`]) makes an interior-point answer exactly
 //! feasible by the least move. Near the friction a load just needs (μ
@@ -44,9 +44,11 @@ use crate::math::Real;
 use crate::scaled::{AgentRow, Local, ScaledContact};
 
 /// Refinement runs when the polish raised the objective by more than this
-/// fraction of it: below, the answer is already far inside the 1e-7 we
-/// promise and a Newton solve would cost time for nothing.
-pub(crate) const TRIGGER: Real = 1e-9;
+/// fraction of it: below, the answer is already well inside the 1e-7 we
+/// promise and a Newton solve would cost time for nothing. (At 1e-9, with
+/// [`AMPLIFIED`] at 10, low-friction grasps with forces 10 to 25 times
+/// their load took 1.6 to 2.9 times as long, for gains of at most 4e-9.)
+pub(crate) const TRIGGER: Real = 1e-8;
 
 /// The refinement is dense: above this many unknowns (variables and active
 /// constraints) it is not tried (a near-critical grasp with more than about
@@ -71,10 +73,11 @@ pub(crate) fn refined_verified(check: &ForceCheck) -> bool {
 }
 
 /// Refinement also runs when the largest normal force exceeds this many
-/// times the load's force scale: the amplification of an engine's error
-/// near critical friction grows with it, and the engine's answer itself
-/// may be off (clarabel stalls there with a gap of up to 1e-3).
-pub(crate) const AMPLIFIED: Real = 10.0;
+/// times the load's force scale (within about 1 % of critical friction):
+/// the amplification of an engine's error grows with it, and the engine's
+/// answer itself may be off (clarabel stalls there with a gap of up to
+/// 1e-3), so that the polish's cost alone does not show it.
+pub(crate) const AMPLIFIED: Real = 100.0;
 
 /// Whether to try [`refine`]: when the polish raised the objective from
 /// `before` (the engine's answer) to `after` by more than [`TRIGGER`] of
