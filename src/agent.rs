@@ -124,12 +124,18 @@ impl JointModel {
     /// format does (`contact_jacobian`, `max_joint_torque[j]`, ...).
     fn validate(&self, k: usize) -> Result<(), InputError> {
         let (rows, m) = self.jacobian.shape();
-        if rows != 3 * k || m == 0 {
+        if m == 0 {
+            return Err(InputError::new(
+                "contact_jacobian",
+                InputErrorKind::NoJoints { rows },
+            ));
+        }
+        if rows != 3 * k {
             return Err(InputError::new(
                 "contact_jacobian",
                 InputErrorKind::MatrixShape {
                     rows: 3 * k,
-                    cols: m.max(1),
+                    cols: m,
                     found: format!("{rows} rows of {m}"),
                 },
             ));
@@ -231,6 +237,10 @@ impl Agent {
         if self.contacts.is_empty() {
             return Err(InputError::new("contacts", InputErrorKind::Empty));
         }
+        // Each contact's first place in the list: a repeat is named before
+        // the Jacobian, whose expected shape it would distort.
+        let mut first: std::collections::HashMap<usize, usize> =
+            std::collections::HashMap::with_capacity(self.contacts.len());
         for (j, &i) in self.contacts.iter().enumerate() {
             if i >= contacts {
                 return Err(InputError::new(
@@ -241,6 +251,16 @@ impl Agent {
                     },
                 ));
             }
+            if let Some(&earlier) = first.get(&i) {
+                return Err(InputError::new(
+                    format!("contacts[{j}]"),
+                    InputErrorKind::Repeated {
+                        what: format!("contact {i}"),
+                        first: format!("contacts[{earlier}]"),
+                    },
+                ));
+            }
+            first.insert(i, j);
         }
         if let Some(t) = self.max_total_normal_force {
             check_positive("max_total_normal_force", t)?;
@@ -275,17 +295,13 @@ pub(crate) fn validate_agents(agents: &[Agent], contacts: usize) -> Result<(), I
         }
         named.insert(&agent.name, a);
         for (j, &i) in agent.contacts.iter().enumerate() {
+            // Repeats within one agent were refused by its own check.
             if let Some(first) = owner[i] {
-                let first = if first == a {
-                    format!("agents[{a}] itself")
-                } else {
-                    format!("agents[{first}]")
-                };
                 return Err(InputError::new(
                     format!("{at}.contacts[{j}]"),
                     InputErrorKind::Repeated {
                         what: format!("contact {i}"),
-                        first,
+                        first: format!("agents[{first}]"),
                     },
                 ));
             }

@@ -71,6 +71,14 @@ pub enum InputErrorKind {
         /// The value given.
         value: Real,
     },
+    /// Not finite, or a positive magnitude outside
+    /// [`crate::math::MIN_MAGNITUDE`]`..=`[`crate::math::MAX_MAGNITUDE`], where
+    /// only a value `> 0` makes sense (a length, a limit).
+    #[error("must be a finite number > 0 of magnitude 1e-100 to 1e100, got {}", shown(*.value))]
+    PositiveMagnitude {
+        /// The value given.
+        value: Real,
+    },
     /// A negative value where only `≥ 0` makes sense.
     #[error("must be >= 0, got {}", shown(*.value))]
     Negative {
@@ -222,6 +230,13 @@ pub enum InputErrorKind {
         /// What was found, in words.
         found: String,
     },
+    /// A contact Jacobian with no columns: an agent with a joint model has
+    /// at least one joint.
+    #[error("must have one column per joint, at least one; found {rows} rows of 0")]
+    NoJoints {
+        /// The rows found.
+        rows: usize,
+    },
     /// A later format version than this build reads.
     #[error("format {found} is newer than this screwgrasp reads (format 1); upgrade screwgrasp")]
     NewerFormat {
@@ -338,16 +353,19 @@ pub fn check_nonnegative(field: &str, x: Real) -> Result<(), InputError> {
     Ok(())
 }
 
-/// Checks a length or limit: `> 0` and [`check_magnitude`].
+/// Checks a length or limit: `> 0` and in [`check_magnitude`]'s range.
 pub fn check_positive(field: &str, x: Real) -> Result<(), InputError> {
-    check_magnitude(field, x)?;
-    if !(x > 0.0) {
-        return Err(InputError::new(
-            field,
-            InputErrorKind::NotPositive { value: x },
-        ));
+    if x > 0.0 && crate::math::in_range(x) {
+        return Ok(());
     }
-    Ok(())
+    // A finite value at or below 0 is refused for its sign, whatever its
+    // size; anything else (NaN, ±∞, 1e-300, 1e300) for its magnitude.
+    let kind = if x.is_finite() && x <= 0.0 {
+        InputErrorKind::NotPositive { value: x }
+    } else {
+        InputErrorKind::PositiveMagnitude { value: x }
+    };
+    Err(InputError::new(field, kind))
 }
 
 /// A number as an error message shows it: as Rust prints it where that is

@@ -555,6 +555,23 @@ fn bad_agents_get_an_error_naming_the_field() {
         let (f, kind) = agent_error(&agents);
         assert_eq!(f, field, "{agents}: {kind}");
     }
+    // A contact repeated within one agent is named as a repeat, not as a
+    // Jacobian of the wrong shape, and a Jacobian without columns as that.
+    let (f, kind) = agent_error(
+        r#"[{"name": "a", "contacts": [0, 0], "contact_jacobian": [[0.1], [0], [0]]}]"#,
+    );
+    assert_eq!(f, "agents[0].contacts[1]");
+    assert!(
+        matches!(&kind, InputErrorKind::Repeated { first, .. } if first == "contacts[0]"),
+        "{kind:?}"
+    );
+    let (f, kind) =
+        agent_error(r#"[{"name": "a", "contacts": [0], "contact_jacobian": [[], [], []]}]"#);
+    assert_eq!(f, "agents[0].contact_jacobian");
+    assert!(
+        matches!(kind, InputErrorKind::NoJoints { rows: 3 }),
+        "{kind:?}"
+    );
     // A Jacobian's torques of more or fewer forces than it has contacts.
     let j = JointModel::new(&[vec![0.1], vec![0.0], vec![0.0]]).unwrap();
     let f = Vector3::new(2.0, 0.0, 0.0);

@@ -773,6 +773,18 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
             "object.radius: must be > 0, got -1",
         ),
         (
+            // A length too small to use is refused for its size, and the
+            // message does not offer 0, which a length cannot be.
+            "tiny_radius",
+            with_top(r#""object": {"shape": "sphere", "center": [0, 0, 0], "radius": 1e-300}"#),
+            "object.radius: must be a finite number > 0 of magnitude 1e-100 to 1e100, got 1e-300",
+        ),
+        (
+            "huge_negative_radius",
+            with_top(r#""object": {"shape": "sphere", "center": [0, 0, 0], "radius": -1e300}"#),
+            "object.radius: must be > 0, got -1e300",
+        ),
+        (
             "unknown_shape",
             with_top(r#""object": {"shape": "torus", "center": [0, 0, 0]}"#),
             "object.shape: `torus` is not known",

@@ -410,7 +410,7 @@ fn problems_section(
     let mut blocks = vec![
         Block::Heading(1, "Problems".into()),
         Block::Paragraph(format!(
-            "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); the engine that answered (structured: screwgrasp's own interior-point method); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits; saving % is shown against a positive analytic sum only.",
+            "Every file of {}. Times in µs; objectives in N (N² for min_force_norm); the engine that answered (structured: screwgrasp's own interior-point method); for three contacts, the paper's analytic allocation (normal forces from §4, friction from §5), the saving of the optimum in normal force, and whether the analytic allocation would hold, or slips (a friction usage above 1), pulls (a negative normal force) or breaks the force limits; saving % is shown against a positive analytic sum only, and is negative where the optimum needs more (the analytic allocation breaks a limit or the margin, or the objective is not the normal sum).",
             shown(dir)
         )),
         Block::Table(
