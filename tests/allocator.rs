@@ -58,6 +58,76 @@ fn random_grasps_pass_the_independent_check() {
     assert!(counts[0] > 400 && counts[1] > 200, "{counts:?}");
 }
 
+/// Soft fingers whose torsional coefficient reaches past the contacts'
+/// spread make the problem's length scale depend on the load (it is
+/// `min(γ, lever)` beyond the spread), while the screw path's map is built
+/// once, without a load. The map and the load must share one frame: when
+/// they did not, the screw path reported "optimal" forces up to 60 % above
+/// the optimum (the polish restored equilibrium and hid it), with lower
+/// bounds under `min_max_normal` and `min_force_norm`.
+#[test]
+fn three_contact_paths_agree_when_torsion_reaches_past_the_spread() {
+    let mut compared = 0;
+    let mut seed = 50_000;
+    while compared < 600 {
+        seed += 1;
+        let objective = Objective::ALL[(seed % 3) as usize];
+        let spec = RandomSpec {
+            contacts: 3,
+            shape: ShapeKind::ALL[(seed % 4) as usize],
+            models: ModelMix::Soft,
+            bounds: true,
+            ..RandomSpec::default()
+        };
+        let p = random_problem(&spec, seed).unwrap();
+        // γ from 2 to 2000 times the drawn one: 0.04 to 400 times the size.
+        let reach = [10.0, 100.0, 1000.0][(seed % 3) as usize] * (1.0 + (seed % 7) as Real / 7.0);
+        let contacts: Vec<Contact> = p
+            .grasp
+            .contacts()
+            .iter()
+            .map(|c| {
+                let mut c = *c;
+                if let screwgrasp::ContactModel::Soft {
+                    torsional_friction, ..
+                } = &mut c.model
+                {
+                    *torsional_friction *= reach;
+                }
+                c
+            })
+            .collect();
+        let grasp = Grasp::new(contacts).unwrap();
+        let task = Task::new(objective).with_friction_margin(if seed % 4 == 0 { 0.2 } else { 0.0 });
+        let settings = Settings::default();
+        let Ok(screw) = allocate(
+            &grasp,
+            &p.external,
+            &task,
+            &settings.with_path(PathChoice::Screw),
+        ) else {
+            continue;
+        };
+        let general = allocate(
+            &grasp,
+            &p.external,
+            &task,
+            &settings.with_path(PathChoice::General),
+        )
+        .unwrap();
+        assert_eq!(screw.status.name(), general.status.name(), "seed {seed}");
+        if let (Some(s), Some(g)) = (screw.objective_value(), general.objective_value()) {
+            let rel = (s - g).abs() / g.abs().max(1e-300);
+            assert!(
+                rel <= 1e-7,
+                "seed {seed} {objective}, γ × {reach}: screw {s} general {g} ({rel:e})"
+            );
+            assert_verified(&grasp, &p.external, &task, &screw, TOL, "screw path");
+        }
+        compared += 1;
+    }
+}
+
 #[test]
 fn three_contact_paths_agree() {
     let mut compared = 0;

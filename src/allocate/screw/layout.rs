@@ -42,6 +42,11 @@ pub(crate) struct ScrewLayout {
     /// Tangential forces (scaled) per unit of each variable:
     /// `t_i = t0_i + Σ_j cols[j][i] x_j`.
     pub cols: Vec<[Vector3; 3]>,
+    /// The frame the basis is built in (its centre and length; its force
+    /// scale plays no part). A load's own scaling may have another length
+    /// (a soft finger's `γ` beyond the spread makes the length depend on
+    /// the load), so the load term is taken in this frame, not the load's.
+    pub frame: Scaling,
 }
 
 impl ScrewLayout {
@@ -97,13 +102,17 @@ impl ScrewLayout {
             n_vars,
             basis,
             cols,
+            frame: *scaling,
         })
     }
 
-    /// The constant term `t0` of the map: the tangential forces that make up
-    /// the scaled load when every normal force and torsion is zero.
-    pub(crate) fn load_term(&self, scaling: &Scaling, external: &Wrench) -> [Vector3; 3] {
-        let w = scaling.wrench(external);
+    /// The constant term `t0` of the map: the tangential forces (over the
+    /// force scale `force`, N) that make up the load when every normal force
+    /// and torsion is zero. The load is expressed in the layout's own
+    /// [`ScrewLayout::frame`]: the tangential forces do not depend on the
+    /// length scale, but the map's columns and the load must share one.
+    pub(crate) fn load_term(&self, force: Real, external: &Wrench) -> [Vector3; 3] {
+        let w = self.frame.with_force(force).wrench(external);
         let (f, t) = (
             Vector3::new(w[0], w[1], w[2]),
             Vector3::new(w[3], w[4], w[5]),

@@ -34,7 +34,7 @@ impl ScrewForm {
         let minmax = objective == Objective::MinMaxNormal;
         let nv = layout.n_vars;
         let z_col = minmax.then_some(nv);
-        let t0 = layout.load_term(&ctx.scaling, ctx.external);
+        let t0 = layout.load_term(ctx.scaling.force, ctx.external);
         let mut p = Program::new(nv + usize::from(minmax), 0);
         p.reserve(3, 6, 0);
         for (i, sc) in ctx.contacts.iter().enumerate() {
