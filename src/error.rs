@@ -140,6 +140,9 @@ pub enum InputErrorKind {
         /// The least ratio accepted.
         limit: Real,
     },
+    /// An integer too large for the machine's counts (beyond 64 bits).
+    #[error("is an integer beyond 64 bits")]
+    IntegerTooLarge,
     /// A count outside the range the tool accepts.
     #[error("must be from {min} to {max}, got {value}")]
     OutOfRange {

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use super::convert::{allocate_error, count, input_error, raise, settings, task};
+use super::convert::{allocate_error, input_error, lines_arg, raise, settings, task, threads_arg};
 use crate::allocate::{Allocation, Status, allocate};
 use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind};
@@ -20,14 +20,13 @@ use crate::spatial::Wrench;
 /// The most threads a call may ask for, as the CLI's `--jobs`.
 const MAX_THREADS: usize = 1024;
 
-/// Runs `f` on `threads` threads (rayon's global pool when None); a
-/// negative count or more than [`MAX_THREADS`] is an input error naming
-/// `threads`.
-fn on_threads<T: Send>(threads: Option<i64>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    let threads = threads.map(|n| count("threads", n)).transpose()?;
+/// Runs `f` on `threads` threads (rayon's global pool when None); 0 or
+/// more than [`MAX_THREADS`] is an input error naming `threads`, as the
+/// CLI's `--jobs` refuses them.
+fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     match threads {
         None => Ok(f()),
-        Some(n) if n > MAX_THREADS => Err(input_error(&InputError::new(
+        Some(n) if !(1..=MAX_THREADS).contains(&n) => Err(input_error(&InputError::new(
             "threads",
             InputErrorKind::OutOfRange {
                 value: n,
@@ -36,7 +35,7 @@ fn on_threads<T: Send>(threads: Option<i64>, f: impl FnOnce() -> T + Send) -> Py
             },
         ))),
         Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build()
             .map(|pool| pool.install(f))
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string())),
@@ -83,7 +82,7 @@ fn allocate_batch<'py>(
     friction_margin: Real,
     path: &str,
     engine: &str,
-    threads: Option<i64>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let t = task(objective, friction_margin)?;
     let s = settings(path, engine, None)?;
@@ -235,8 +234,8 @@ fn solve_lines(
     py: Python<'_>,
     texts: Vec<String>,
     files: Option<Vec<String>>,
-    lines: Option<Vec<i64>>,
-    threads: Option<i64>,
+    #[pyo3(from_py_with = lines_arg)] lines: Option<Vec<usize>>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Vec<String>> {
     for (name, len) in [
         ("files", files.as_ref().map(Vec::len)),
@@ -252,14 +251,6 @@ fn solve_lines(
             )));
         }
     }
-    let lines = lines
-        .map(|l| {
-            l.iter()
-                .enumerate()
-                .map(|(k, &n)| count(&format!("lines[{k}]"), n))
-                .collect::<PyResult<Vec<_>>>()
-        })
-        .transpose()?;
     py.detach(|| {
         on_threads(threads, || {
             texts

@@ -125,15 +125,144 @@ pub(crate) fn task(objective: &str, friction_margin: Real) -> PyResult<Task> {
     Ok(task)
 }
 
-/// A count given from Python, read signed so that a negative one is an
-/// input error naming `field` (not PyO3's `OverflowError`).
-pub(crate) fn count(field: &str, v: i64) -> PyResult<usize> {
-    usize::try_from(v).map_err(|_| {
+/// An integer from Python as a count or an index: a bool, a value that is
+/// not an integer (a float, a string), a negative one and one beyond 64
+/// bits are input errors naming `field`, where PyO3's own conversion raised
+/// `TypeError` or `OverflowError`. numpy integers are integers.
+pub(crate) fn count(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
+    use pyo3::types::{PyBool, PyFloat, PyString};
+    let error = |kind| input_error(&InputError::new(field, kind));
+    let wrong = |found| {
+        error(InputErrorKind::WrongType {
+            expected: "an integer",
+            found,
+        })
+    };
+    if obj.is_instance_of::<PyBool>() {
+        return Err(wrong("a bool"));
+    }
+    match obj.extract::<i64>() {
+        Ok(n) => {
+            usize::try_from(n).map_err(|_| error(InputErrorKind::Negative { value: n as Real }))
+        }
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            if obj.lt(0)? {
+                let value = obj.extract::<Real>().unwrap_or(Real::NEG_INFINITY);
+                Err(error(InputErrorKind::Negative { value }))
+            } else {
+                Err(error(InputErrorKind::IntegerTooLarge))
+            }
+        }
+        Err(_) if obj.is_instance_of::<PyFloat>() => Err(wrong("a float")),
+        Err(_) if obj.is_instance_of::<PyString>() => Err(wrong("a string")),
+        Err(_) => Err(wrong("another Python type")),
+    }
+}
+
+/// [`count`] of each item of a sequence, named `field[k]`.
+pub(crate) fn counts(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<usize>> {
+    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| {
         input_error(&InputError::new(
             field,
-            InputErrorKind::Negative { value: v as Real },
+            InputErrorKind::WrongType {
+                expected: "a sequence of integers",
+                found: "another Python type",
+            },
         ))
-    })
+    })?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(k, item)| count(item, &format!("{field}[{k}]")))
+        .collect()
+}
+
+/// [`count`] of an optional argument: None stays None.
+fn optional_count(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, field).map(Some)
+    }
+}
+
+/// `threads` for `from_py_with`: None (one per core) or a count, checked
+/// against the limit where the pool is built.
+pub(crate) fn threads_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    optional_count(obj, "threads")
+}
+
+/// `max_iterations` for `from_py_with`: None (the default) or 1 to
+/// `u32::MAX`.
+pub(crate) fn max_iterations_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<u32>> {
+    let Some(n) = optional_count(obj, "max_iterations")? else {
+        return Ok(None);
+    };
+    match u32::try_from(n) {
+        Ok(m) if m >= 1 => Ok(Some(m)),
+        _ => Err(input_error(&InputError::new(
+            "max_iterations",
+            InputErrorKind::OutOfRange {
+                value: n,
+                min: 1,
+                max: u32::MAX as usize,
+            },
+        ))),
+    }
+}
+
+/// `cone_edges` for `from_py_with`.
+pub(crate) fn cone_edges_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "cone_edges")
+}
+
+/// `linf_points` for `from_py_with`.
+pub(crate) fn linf_points_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    count(obj, "linf_points")
+}
+
+/// `lines` for `from_py_with`: None or a sequence of line numbers.
+pub(crate) fn lines_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<usize>>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        counts(obj, "lines").map(Some)
+    }
+}
+
+/// An agent's `contacts` for `from_py_with`: indices into the grasp.
+pub(crate) fn contacts_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    counts(obj, "contacts")
+}
+
+/// A matrix of numbers from nested sequences or a 2-D numpy array of any
+/// numeric dtype, as rows; a ragged, non-numeric or not 2-D value is an
+/// input error naming `field` (PyO3's and numpy's own conversions raised
+/// `TypeError` or a plain `ValueError`).
+pub(crate) fn matrix(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Vec<Real>>> {
+    let wrong = |found: &'static str| {
+        input_error(&InputError::new(
+            field,
+            InputErrorKind::WrongType {
+                expected: "a 2-D array of numbers (rows of equal length)",
+                found,
+            },
+        ))
+    };
+    let py = obj.py();
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let Ok(array) = py
+        .import("numpy")?
+        .call_method("asarray", (obj,), Some(&kwargs))
+    else {
+        return Err(wrong("ragged rows or something that is not numbers"));
+    };
+    let ndim: usize = array.getattr("ndim")?.extract()?;
+    if ndim != 2 {
+        return Err(wrong("an array of another dimension"));
+    }
+    array.call_method0("tolist")?.extract()
 }
 
 /// Settings from a path, an engine (names as on the command line) and an
@@ -141,7 +270,7 @@ pub(crate) fn count(field: &str, v: i64) -> PyResult<usize> {
 pub(crate) fn settings(
     path: &str,
     engine: &str,
-    max_iterations: Option<i64>,
+    max_iterations: Option<u32>,
 ) -> PyResult<Settings> {
     let name = |field: &str, value: &str, allowed: &'static [&'static str]| {
         if allowed.contains(&value) {
@@ -166,7 +295,7 @@ pub(crate) fn settings(
         name("engine", engine, &["auto", "structured", "clarabel"])?,
     );
     if let Some(m) = max_iterations {
-        object.insert("max_iterations".into(), count("max_iterations", m)?.into());
+        object.insert("max_iterations".into(), m.into());
     }
     let settings: Settings = serde_json::from_value(serde_json::Value::Object(object))
         .map_err(|e| raise("settings", "Invalid", &e.to_string()))?;

@@ -6,7 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    allocate_error, input_error, metrics_error, raise, settings, task, to_py, wrench,
+    allocate_error, cone_edges_arg, input_error, linf_points_arg, metrics_error, raise, settings,
+    task, to_py, wrench,
 };
 use super::types::{PyAllocation, PyGrasp, PyProblem};
 use crate::allocate::worst_case;
@@ -108,25 +109,25 @@ fn py_worst_case<'py>(
 /// built up to `linf_points` points (0 skips it).
 #[pyfunction]
 #[pyo3(name = "quality_metrics")]
-#[pyo3(signature = (grasp, wrench = None, cone_edges = 8, torque_scale = None, friction_margin = 0.0, linf_points = crate::metrics::MAX_HULL_POINTS as i64))]
+#[pyo3(signature = (grasp, wrench = None, cone_edges = 8, torque_scale = None, friction_margin = 0.0, linf_points = 1000))]
 fn py_quality_metrics<'py>(
     py: Python<'py>,
     grasp: &PyGrasp,
     wrench: Option<Vec<Real>>,
-    cone_edges: i64,
+    #[pyo3(from_py_with = cone_edges_arg)] cone_edges: usize,
     torque_scale: Option<Real>,
     friction_margin: Real,
-    linf_points: i64,
+    #[pyo3(from_py_with = linf_points_arg)] linf_points: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = match wrench {
         Some(w) => self::wrench(&w, "external_wrench")?,
         None => Wrench::ZERO,
     };
     let s = MetricsSettings {
-        cone_edges: super::convert::count("cone_edges", cone_edges)?,
+        cone_edges,
         torque_scale,
         friction_margin,
-        linf_points: super::convert::count("linf_points", linf_points)?,
+        linf_points,
     };
     let g = &grasp.inner;
     let m = py

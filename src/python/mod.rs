@@ -20,8 +20,10 @@ mod types;
 
 use pyo3::prelude::*;
 
+// Named `screwgrasp.InputError`, where the package exports it, so that it
+// pickles (a Ray worker's error reaches the driver as this class).
 pyo3::create_exception!(
-    _core,
+    screwgrasp,
     InputError,
     pyo3::exceptions::PyValueError,
     "Invalid input: `field` is the JSON path of the offending field (`contacts[2].normal`), `kind` what is wrong (`NotFinite`, `Negative`, ...)."

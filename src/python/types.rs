@@ -1,13 +1,14 @@
 //! The Python classes and functions that mirror the crate's API.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::{
-    allocate_error, count, input_error, json_to_py, normal_arg, position_arg, problem_error,
-    py_to_json, settings, task, to_py, vec3, wrench_arg,
+    allocate_error, cone_edges_arg, contacts_arg, input_error, json_to_py, linf_points_arg, matrix,
+    max_iterations_arg, normal_arg, position_arg, problem_error, py_to_json, settings, task, to_py,
+    vec3, wrench_arg,
 };
 use crate::agent::{Agent, JointModel};
 use crate::allocate::{
@@ -159,33 +160,18 @@ impl PyAgent {
     #[pyo3(signature = (name, contacts, max_total_normal_force = None, contact_jacobian = None, max_joint_torque = None, joint_torque_bias = None))]
     fn new(
         name: String,
-        contacts: Vec<i64>,
+        #[pyo3(from_py_with = contacts_arg)] contacts: Vec<usize>,
         max_total_normal_force: Option<Real>,
-        contact_jacobian: Option<PyArrayLike2<'_, Real, AllowTypeChange>>,
+        contact_jacobian: Option<Bound<'_, PyAny>>,
         max_joint_torque: Option<Vec<Real>>,
         joint_torque_bias: Option<Vec<Real>>,
     ) -> PyResult<PyAgent> {
-        // Indices are read signed, so that a negative one is an input error
-        // naming it (not an OverflowError); the Jacobian takes any numeric
-        // dtype (int64 and float32 arrays were a TypeError).
-        let contacts = contacts
-            .iter()
-            .enumerate()
-            .map(|(k, &i)| {
-                usize::try_from(i).map_err(|_| {
-                    input_error(&InputError::new(
-                        format!("contacts[{k}]"),
-                        InputErrorKind::Negative { value: i as Real },
-                    ))
-                })
-            })
-            .collect::<PyResult<Vec<_>>>()?;
         let mut agent = Agent::new(name, contacts);
         agent.max_total_normal_force = max_total_normal_force;
         match contact_jacobian {
+            // Any numeric dtype (int64 and float32 arrays were a TypeError).
             Some(j) => {
-                let view = j.as_array();
-                let rows: Vec<Vec<Real>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+                let rows = matrix(&j, "contact_jacobian")?;
                 let mut model = JointModel::new(&rows).map_err(|e| input_error(&e))?;
                 if let Some(b) = joint_torque_bias {
                     model = model.with_bias(b);
@@ -492,7 +478,7 @@ fn py_allocate(
     friction_margin: Real,
     path: &str,
     engine: &str,
-    max_iterations: Option<i64>,
+    #[pyo3(from_py_with = max_iterations_arg)] max_iterations: Option<u32>,
 ) -> PyResult<PyAllocation> {
     let w = super::convert::wrench(&wrench, "external_wrench")?;
     let t = task(objective, friction_margin)?;
@@ -506,9 +492,13 @@ fn py_allocate(
 
 /// A control loop's allocator for one grasp: kept solvers and warm starts
 /// across calls of `solve(wrench)`.
-#[pyclass(name = "ReusableAllocator", module = "screwgrasp")]
+///
+/// Threads may share one: their solves take turns (each waits, with the
+/// GIL released, for the one before it), since a warm start is one state.
+#[pyclass(name = "ReusableAllocator", module = "screwgrasp", frozen)]
 pub(crate) struct PyReusable {
-    inner: ReusableAllocator,
+    inner: std::sync::Mutex<ReusableAllocator>,
+    grasp: Grasp,
 }
 
 #[pymethods]
@@ -521,27 +511,34 @@ impl PyReusable {
         friction_margin: Real,
         path: &str,
         engine: &str,
-        max_iterations: Option<i64>,
+        #[pyo3(from_py_with = max_iterations_arg)] max_iterations: Option<u32>,
     ) -> PyResult<PyReusable> {
         let t = task(objective, friction_margin)?;
         let s = settings(path, engine, max_iterations)?;
         let inner = ReusableAllocator::new(grasp.inner.clone(), t, s)
             .map_err(|e| allocate_error(&e, ""))?;
-        Ok(PyReusable { inner })
+        Ok(PyReusable {
+            inner: std::sync::Mutex::new(inner),
+            grasp: grasp.inner.clone(),
+        })
     }
 
     /// Allocates against `wrench` (six numbers, as `allocate`).
     fn solve(
-        &mut self,
+        &self,
         py: Python<'_>,
         #[pyo3(from_py_with = wrench_arg)] wrench: Vec<Real>,
     ) -> PyResult<PyAllocation> {
         let w = super::convert::wrench(&wrench, "external_wrench")?;
-        let inner = &mut self.inner;
-        let a = py
-            .detach(|| inner.solve(&w))
-            .map_err(|e| allocate_error(&e, ""))?;
-        Ok(PyAllocation::new(a, self.inner.grasp()))
+        // The lock is poisoned only by a panic inside a solve (a bug): its
+        // warm start may be half-updated, so it is not used again.
+        let Some(a) = py.detach(|| self.inner.lock().ok().map(|mut a| a.solve(&w))) else {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "an earlier solve of this ReusableAllocator panicked; make a new one",
+            ));
+        };
+        let a = a.map_err(|e| allocate_error(&e, ""))?;
+        Ok(PyAllocation::new(a, &self.grasp))
     }
 }
 
@@ -682,23 +679,27 @@ fn solve<'py>(
     to_py(py, &SolutionOut::of(p, &answer))
 }
 
+// The signatures show `linf_points = 1000`, the metrics' default, as a
+// literal (an expression showed as `...`).
+const _: () = assert!(crate::metrics::MAX_HULL_POINTS == 1000);
+
 /// The analysis of `screwgrasp analyze --json` (a dict), its `metrics`
 /// with `cone_edges` generators per cone and torques over `torque_scale`
 /// (m; default the contacts' spread).
 #[pyfunction]
-#[pyo3(signature = (problem, cone_edges = 8, torque_scale = None, linf_points = crate::metrics::MAX_HULL_POINTS as i64))]
+#[pyo3(signature = (problem, cone_edges = 8, torque_scale = None, linf_points = 1000))]
 fn analyze<'py>(
     py: Python<'py>,
     problem: &PyProblem,
-    cone_edges: i64,
+    #[pyo3(from_py_with = cone_edges_arg)] cone_edges: usize,
     torque_scale: Option<Real>,
-    linf_points: i64,
+    #[pyo3(from_py_with = linf_points_arg)] linf_points: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = &problem.inner;
     let metrics = crate::metrics::MetricsSettings {
-        cone_edges: count("cone_edges", cone_edges)?,
+        cone_edges,
         torque_scale,
-        linf_points: count("linf_points", linf_points)?,
+        linf_points,
         ..Default::default()
     };
     let out = py

@@ -291,3 +291,90 @@ def test_numpy_values_and_bad_arguments_get_input_errors_naming_the_field():
     a = sg.allocate(sg.Grasp(grasp.contacts, [ints]), W)
     b = sg.allocate(sg.Grasp(grasp.contacts, [floats]), W)
     assert a.status == b.status and a.objective_value == b.objective_value
+
+
+def test_counts_of_every_type_get_input_errors_naming_the_field():
+    # A count too large for 32 or 64 bits, a float, a bool, 0 threads and a
+    # one-dimensional or ragged Jacobian raised OverflowError, TypeError, a
+    # plain numpy ValueError, a serde message about `settings`, or were
+    # accepted (threads=0).
+    P = np.array([[0.05, 0, 0], [-0.025, 0.0433, 0], [-0.025, -0.0433, 0.01]])
+    grasp = sg.Grasp([sg.Contact.point(p, -p, 0.5) for p in P])
+    W = [0, 0, -9.81, 0, 0, 0]
+    problem = sg.read_problem(ROOT / "problems" / "tripod_sphere.json")
+    pos, nor = P[None], -P[None]
+
+    def error_of(f):
+        with pytest.raises(sg.InputError) as e:
+            f()
+        return e.value.field, e.value.kind
+
+    cases = [
+        (lambda: sg.allocate(grasp, W, max_iterations=2**40), ("max_iterations", "OutOfRange")),
+        (lambda: sg.allocate(grasp, W, max_iterations=2**64), ("max_iterations", "IntegerTooLarge")),
+        (lambda: sg.allocate(grasp, W, max_iterations=0), ("max_iterations", "OutOfRange")),
+        (lambda: sg.ReusableAllocator(grasp, max_iterations=2.5), ("max_iterations", "WrongType")),
+        (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=2**64), ("threads", "IntegerTooLarge")),
+        (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=0), ("threads", "OutOfRange")),
+        (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=2.0), ("threads", "WrongType")),
+        (lambda: sg.analyze(problem, linf_points=2**63), ("linf_points", "IntegerTooLarge")),
+        (lambda: sg.analyze(problem, cone_edges=True), ("cone_edges", "WrongType")),
+        (lambda: sg.quality_metrics(grasp, W, linf_points=-(2**70)), ("linf_points", "Negative")),
+        (lambda: sg.Agent("a", [2**64]), ("contacts[0]", "IntegerTooLarge")),
+        (lambda: sg.Agent("a", [0, "1"]), ("contacts[1]", "WrongType")),
+        (lambda: sg.Agent("a", [0], contact_jacobian=np.zeros(3)), ("contact_jacobian", "WrongType")),
+        (lambda: sg.Agent("a", [0], contact_jacobian=[[1, 0], [0], [0, 0]]), ("contact_jacobian", "WrongType")),
+        (lambda: sg.allocate_batch([[[0, 0, 0], [0, 0]]], nor, 0.5, W), ("positions", "MatrixShape")),
+        (lambda: sg.allocate_batch("abc", nor, 0.5, W), ("positions", "MatrixShape")),
+        (lambda: sg.solve_lines(["{}"], lines=[1.5]), ("lines[0]", "WrongType")),
+    ]
+    for f, expected in cases:
+        assert error_of(f) == expected
+    # numpy integers are integers, and the defaults read as they are.
+    assert sg.allocate(grasp, W, max_iterations=np.int64(50)).status == "optimal"
+    assert sg.allocate_batch(pos, nor, 0.5, W, threads=np.int32(1))["status"] == ["optimal"]
+    import inspect
+
+    assert inspect.signature(sg.analyze).parameters["linf_points"].default == 1000
+    assert inspect.signature(sg.quality_metrics).parameters["linf_points"].default == 1000
+
+
+def test_input_errors_pickle_as_themselves():
+    # The class was `_core.InputError`, which pickle cannot import: a Ray
+    # worker's error reached the driver as another class.
+    import pickle
+
+    with pytest.raises(sg.InputError) as e:
+        sg.Contact.point([0, 0, 0], [0, 0, 0], 0.5)
+    back = pickle.loads(pickle.dumps(e.value))
+    assert type(back) is sg.InputError and isinstance(back, ValueError)
+    assert (back.field, back.kind, str(back)) == (e.value.field, e.value.kind, str(e.value))
+
+
+def test_threads_may_share_a_reusable_allocator():
+    # Solves release the GIL; two threads in one allocator raised PyO3's
+    # "Already borrowed". They now take turns, each answer its own load's.
+    import threading
+
+    p = sg.read_problem(ROOT / "problems" / "hand_cylinder_five.json")
+    shared = sg.ReusableAllocator(p.grasp, objective=p.objective)
+    loads = [p.wrench + np.array([0.3 * math.cos(k), 0.3 * math.sin(k), 0, 0, 0, 0]) for k in range(40)]
+    expected = [sg.allocate(p.grasp, w, objective=p.objective).objective_value for w in loads]
+    got = [None] * len(loads)
+    errors = []
+
+    def run(start):
+        try:
+            for k in range(start, len(loads), 4):
+                got[k] = shared.solve(loads[k]).objective_value
+        except Exception as e:  # noqa: BLE001 - recorded and asserted below
+            errors.append(e)
+
+    threads = [threading.Thread(target=run, args=(s,)) for s in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    for g, e in zip(got, expected):
+        assert abs(g - e) <= 1e-8 * e

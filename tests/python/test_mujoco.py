@@ -15,9 +15,10 @@ import screwgrasp as sg  # noqa: E402
 from screwgrasp.mujoco import active_contacts, grasp_from_mujoco, mujoco_contact_forces  # noqa: E402
 
 
-def scene(fingers: int, condim: int, cone: str = "elliptic") -> str:
+def scene(fingers: int, condim: int, cone: str = "elliptic", ball: str = "", child: str = "") -> str:
     """A 0.2 kg ball (radius 4 cm) resting on `fingers` fixed fingertips
-    (spheres of 1 cm) spread around it 40° below its equator."""
+    (spheres of 1 cm) spread around it 40° below its equator; `ball` adds
+    attributes to its body, `child` bodies inside it."""
     tips = []
     for k in range(fingers):
         a = 2 * math.pi * k / fingers
@@ -30,16 +31,17 @@ def scene(fingers: int, condim: int, cone: str = "elliptic") -> str:
   <option timestep="0.001" cone="{cone}" gravity="0 0 -9.81"/>
   <worldbody>
     {''.join(tips)}
-    <body name="ball" pos="0 0 0.001">
+    <body name="ball" pos="0 0 0.001" {ball}>
       <freejoint/>
       <geom type="sphere" size="0.04" mass="0.2" condim="{condim}" friction="0.6 0.004 0.0001"/>
+      {child}
     </body>
   </worldbody>
 </mujoco>"""
 
 
-def settled(fingers: int, condim: int, cone: str = "elliptic"):
-    m = mujoco.MjModel.from_xml_string(scene(fingers, condim, cone))
+def settled(fingers: int, condim: int, cone: str = "elliptic", ball: str = "", child: str = ""):
+    m = mujoco.MjModel.from_xml_string(scene(fingers, condim, cone, ball, child))
     d = mujoco.MjData(m)
     for _ in range(3000):
         mujoco.mj_step(m, d)
@@ -119,3 +121,68 @@ def test_applied_forces_join_the_load():
     com = d.xipos[b]
     assert np.allclose(load[:3], [0.1, 0, -0.2 * 9.81])
     assert np.allclose(load[3:], np.cross(com, load[:3]) + [0, 0, 0.002])
+
+
+def balance(m, d, body: str, load: np.ndarray) -> np.ndarray:
+    """MuJoCo's contact forces on the object plus the load: the wrench
+    (force ; torque about the origin) left over, zero at rest."""
+    grasp, _ = grasp_from_mujoco(m, d, body)
+    mj = mujoco_contact_forces(m, d, body)
+    pos = np.array([c.position for c in grasp.contacts])
+    nus = np.array([c.normal for c in grasp.contacts])
+    force = mj["forces"].sum(axis=0) + load[:3]
+    torque = np.cross(pos, mj["forces"]).sum(axis=0) + (mj["torsions"][:, None] * nus).sum(axis=0) + load[3:]
+    return np.concatenate([force, torque])
+
+
+@pytest.mark.parametrize(
+    "ball, child, weight",
+    [
+        # Half the ball's weight compensated.
+        ('gravcomp="0.5"', "", 0.5 * 0.2 * 9.81),
+        # A 0.1 kg block welded above the ball: its weight joins the load
+        # (off the axis the ball creeps on its point contacts).
+        ("", '<body pos="0 0 0.05"><geom type="box" size="0.01 0.01 0.01" mass="0.1" contype="0" conaffinity="0"/></body>', 0.3 * 9.81),
+    ],
+)
+def test_the_load_is_the_whole_rigid_object_with_gravity_compensation(ball, child, weight):
+    m, d = settled(3, 3, ball=ball, child=child)
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    assert np.allclose(load[:3], [0, 0, -weight])
+    # MuJoCo's own forces hold exactly this load, force and torque.
+    left = balance(m, d, "ball", load)
+    assert np.abs(left[:3]).max() < 1e-3 * weight and np.abs(left[3:]).max() < 1e-3 * weight * 0.04
+    a = sg.allocate(grasp, load)
+    assert a.status == "optimal"
+    assert a.objective_value <= mujoco_contact_forces(m, d, "ball")["normal_forces"].sum() * (1 + 1e-9)
+
+
+def test_contacts_on_a_welded_child_belong_to_the_object():
+    # The ball's surface is a welded child body (a 0.05 kg shell where the
+    # ball is), whose contacts are the only ones: the root's own geom does
+    # not collide.
+    shell = '<body><geom type="sphere" size="0.04" mass="0.05" friction="0.6 0.004 0.0001"/></body>'
+    m = mujoco.MjModel.from_xml_string(
+        scene(3, 3, child=shell).replace('<geom type="sphere" size="0.04" mass="0.2"', '<geom type="sphere" size="0.04" mass="0.2" contype="0" conaffinity="0"')
+    )
+    d = mujoco.MjData(m)
+    for _ in range(3000):
+        mujoco.mj_step(m, d)
+    child = m.body_parentid.tolist().index(m.body("ball").id)
+    assert sg.mujoco.object_bodies(m, "ball") == [m.body("ball").id, child]
+    grasp, load = grasp_from_mujoco(m, d, "ball")
+    assert len(grasp) > 0 and np.allclose(load[:3], [0, 0, -0.25 * 9.81])
+    assert all(int(m.geom_bodyid[d.contact[i].geom2]) == child for i, _ in active_contacts(m, d, "ball"))
+    left = balance(m, d, "ball", load)
+    assert np.abs(left[:3]).max() < 1e-3 * 0.25 * 9.81
+
+
+@pytest.mark.parametrize("body, kind", [(99, "IndexOutOfRange"), (-1, "IndexOutOfRange"), (1.7, "WrongType"), (True, "WrongType"), ("nothing", "UnknownName")])
+def test_a_body_that_does_not_exist_is_an_input_error(body, kind):
+    m, d = settled(3, 3)
+    for call in (grasp_from_mujoco, mujoco_contact_forces, active_contacts):
+        with pytest.raises(sg.InputError) as e:
+            call(m, d, body)
+        assert e.value.field == "body" and e.value.kind == kind
+    # A numpy integer id is an id.
+    assert len(active_contacts(m, d, np.int64(m.body("ball").id))) == 3

@@ -61,3 +61,21 @@ def test_array_batches_on_ray(local_ray):
     from_ray = sorted((r["status"], -1.0 if np.isnan(r["objective_value"]) else r["objective_value"]) for r in got)
     assert [s for s, _ in by_value] == [s for s, _ in from_ray]
     assert np.array_equal([v for _, v in by_value], [v for _, v in from_ray])
+
+
+def test_empty_batches_and_null_texts():
+    # An empty array batch raised (numpy's stack of nothing), an empty Arrow
+    # batch came back with a `null` column, and a null text was solved as
+    # the text "None".
+    import pyarrow as pa
+
+    out = sgray.solve_array_batch(
+        {"positions": np.zeros((0, 3, 3)), "normals": np.zeros((0, 3, 3)), "friction": np.zeros((0, 3)), "wrench": np.zeros((0, 6))}
+    )
+    assert len(out["status"]) == 0 and out["forces"].shape[0] == 0
+    out = sgray.solve_array_batch({"positions": [], "normals": [], "friction": [], "wrench": []})
+    assert len(out["status"]) == 0
+    empty = sgray.solve_json_batch(pa.table({"text": pa.array([], pa.string())}))
+    assert empty.schema.field("solution").type == pa.string() and empty.num_rows == 0
+    line = json.loads(sgray.solve_json_batch(pa.table({"text": pa.array([None], pa.string())})).column("solution")[0].as_py())
+    assert line["status"] == "invalid_input"

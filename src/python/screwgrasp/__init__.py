@@ -130,11 +130,12 @@ def allocate_batch(
     twist, not infeasible). An invalid grasp raises :class:`InputError`
     naming ``[b].contacts[i].field``.
     """
-    p = np.asarray(positions, dtype=np.float64)
+    try:
+        p = np.asarray(positions, dtype=np.float64)
+    except (ValueError, TypeError) as e:
+        raise _input_error("positions", "MatrixShape", f"positions: must be numbers of shape (B, k, 3): {e}") from None
     if p.ndim != 3 or p.shape[2] != 3:
-        err = InputError(f"positions: must have shape (B, k, 3), got {p.shape}")
-        err.field, err.kind = "positions", "MatrixShape"
-        raise err
+        raise _input_error("positions", "MatrixShape", f"positions: must have shape (B, k, 3), got {p.shape}")
     b, k = p.shape[0], p.shape[1]
     args = dict(
         positions=_floats("positions", p, (b, k, 3)),

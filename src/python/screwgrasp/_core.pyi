@@ -60,7 +60,9 @@ class Agent:
     an optional payload limit (Σ n ≤ max_total_normal_force, N) and joints:
     ``contact_jacobian`` (3k × m: contact point velocities per joint
     velocity, object frame), ``|Jᵀ f_a + joint_torque_bias| ≤
-    max_joint_torque`` (N·m, or N for prismatic joints)."""
+    max_joint_torque`` (N·m, or N for prismatic joints). Its own errors name
+    fields relative to the agent (``contacts[1]``, ``contact_jacobian``); a
+    :class:`Grasp` of agents names ``agents[a].field``."""
 
     def __init__(
         self,
@@ -138,7 +140,8 @@ def allocate(
     structured, clarabel."""
 
 class ReusableAllocator:
-    """A control loop's allocator: kept solvers and warm starts."""
+    """A control loop's allocator: kept solvers and warm starts. Threads may
+    share one: their solves take turns (the GIL released while waiting)."""
 
     def __init__(
         self,

@@ -24,10 +24,20 @@ MuJoCo's conventions, and how they map onto screwgrasp's:
   allocation: screwgrasp's optimum squeezes no more than they do.
 * Active contacts: those MuJoCo put in its constraint solver
   (``efc_address >= 0``) and did not exclude.
-* The load: gravity ``m g`` on the body at its centre of mass
-  (``data.xipos``) plus ``data.xfrc_applied`` (a force and torque at the
-  centre of mass). Only this body's own mass counts (pass the object's
-  root body; children welded to it are not added).
+* The object: the body given and the bodies welded below it (no joint
+  between them, as MuJoCo's ``body_weldid`` groups them), one rigid body;
+  see :func:`object_bodies`. Pass the object's root body. Contacts between
+  two of its bodies are internal and skipped.
+* The load: on each of the object's bodies, gravity ``(1 - gravcomp) m g``
+  at its centre of mass (``data.xipos``; ``body_gravcomp`` is MuJoCo's
+  gravity compensation, here taken as the passive force it is by default)
+  plus ``data.xfrc_applied`` (a force and torque at that centre of mass).
+  Nothing else: joint forces, fluid forces and the inertial forces of an
+  accelerating body are not part of it, so it is the load of static
+  equilibrium.
+* Body ids are checked: a name that no body has, an id outside
+  ``0 .. model.nbody - 1`` or a value that is not an integer raises
+  :class:`screwgrasp.InputError` with field ``body``.
 """
 
 from __future__ import annotations
@@ -37,9 +47,9 @@ from typing import Any, Union
 
 import numpy as np
 
-from . import Contact, Grasp
+from . import Contact, Grasp, _input_error
 
-__all__ = ["active_contacts", "grasp_from_mujoco", "mujoco_contact_forces"]
+__all__ = ["active_contacts", "grasp_from_mujoco", "mujoco_contact_forces", "object_bodies"]
 
 
 def _body_id(model: Any, body: Union[int, str]) -> int:
@@ -48,28 +58,52 @@ def _body_id(model: Any, body: Union[int, str]) -> int:
 
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
         if i < 0:
-            raise ValueError(f"body: no body named {body!r}")
+            raise _input_error("body", "UnknownName", f"body: no body named {body!r}")
         return int(i)
+    if isinstance(body, (bool, np.bool_)) or not isinstance(body, (int, np.integer)):
+        raise _input_error(
+            "body", "WrongType", f"body: must be a body's name or integer id, got {type(body).__name__}"
+        )
+    if not 0 <= body < model.nbody:
+        raise _input_error(
+            "body",
+            "IndexOutOfRange",
+            f"body: no body {int(body)} (the model's ids are 0 to {model.nbody - 1})",
+        )
     return int(body)
 
 
-def active_contacts(model: Any, data: Any, body: Union[int, str]) -> list[tuple[int, float]]:
-    """The active contacts touching ``body``: ``(contact index, sign)`` with
-    ``sign`` +1 when the body is ``geom2`` (the contact normal points into
-    it) and -1 when it is ``geom1``. A contact of the body with itself is
-    skipped."""
+def object_bodies(model: Any, body: Union[int, str]) -> list[int]:
+    """The bodies of the rigid object whose root is ``body``: it and every
+    body below it welded to it (``body_weldid`` equal to its own: no joint
+    between them), in MuJoCo's order (parents first)."""
     b = _body_id(model, body)
+    weld = model.body_weldid[b]
+    inside = {b}
+    # MuJoCo numbers a body after its parent, so one pass finds the subtree.
+    for c in range(b + 1, model.nbody):
+        if model.body_parentid[c] in inside and model.body_weldid[c] == weld:
+            inside.add(c)
+    return sorted(inside)
+
+
+def active_contacts(model: Any, data: Any, body: Union[int, str]) -> list[tuple[int, float]]:
+    """The active contacts touching the object rooted at ``body`` (see
+    :func:`object_bodies`): ``(contact index, sign)`` with ``sign`` +1 when
+    the object is ``geom2``'s side (the contact normal points into it) and
+    -1 when it is ``geom1``'s. A contact between two of the object's bodies
+    is skipped."""
+    inside = set(object_bodies(model, body))
     out = []
     for i in range(data.ncon):
         c = data.contact[i]
         if c.exclude != 0 or c.efc_address < 0:
             continue
-        b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
-        if b1 == b2:
-            continue
-        if b2 == b:
+        in1 = int(model.geom_bodyid[c.geom1]) in inside
+        in2 = int(model.geom_bodyid[c.geom2]) in inside
+        if in2 and not in1:
             out.append((i, 1.0))
-        elif b1 == b:
+        elif in1 and not in2:
             out.append((i, -1.0))
     return out
 
@@ -77,14 +111,16 @@ def active_contacts(model: Any, data: Any, body: Union[int, str]) -> list[tuple[
 def grasp_from_mujoco(
     model: Any, data: Any, body: Union[int, str]
 ) -> tuple[Grasp, np.ndarray]:
-    """The grasp of ``body`` in the current state and the wrench the world
-    applies to it: ``(Grasp, wrench)``, the wrench six numbers ``(force ;
+    """The grasp of the object rooted at ``body`` (see :func:`object_bodies`)
+    in the current state and the wrench the world applies to it: ``(Grasp, wrench)``, the wrench six numbers ``(force ;
     torque about the world origin)`` in N and N·m.
 
-    Every active contact touching the body becomes a contact with its
-    normal turned into the body, its model from condim (see the module
-    documentation). Raises ``ValueError`` when the body has no contacts or
-    a contact has a condim screwgrasp does not model."""
+    Every active contact touching the object becomes a contact with its
+    normal turned into the object, its model from condim (see the module
+    documentation). Raises ``ValueError`` when the object has no contacts
+    or a contact has a condim screwgrasp does not model, and
+    :class:`screwgrasp.InputError` (a ``ValueError``) for a body that does
+    not exist."""
     b = _body_id(model, body)
     contacts = []
     rolling = False
@@ -104,20 +140,22 @@ def grasp_from_mujoco(
     if rolling:
         warnings.warn("condim 6: the rolling friction is ignored (screwgrasp models none)")
     if not contacts:
-        raise ValueError(f"body {b}: no active contacts")
-    mass = float(model.body_mass[b])
-    com = np.asarray(data.xipos[b], dtype=float)
-    force = mass * np.asarray(model.opt.gravity, dtype=float)
-    applied = np.asarray(data.xfrc_applied[b], dtype=float)
-    force_total = force + applied[:3]
-    torque = np.cross(com, force_total) + applied[3:]
+        raise ValueError(f"body {b}: no active contacts on the object")
+    gravity = np.asarray(model.opt.gravity, dtype=float)
+    force_total, torque = np.zeros(3), np.zeros(3)
+    for c in object_bodies(model, b):
+        weight = (1.0 - float(model.body_gravcomp[c])) * float(model.body_mass[c]) * gravity
+        applied = np.asarray(data.xfrc_applied[c], dtype=float)
+        f = weight + applied[:3]
+        force_total += f
+        torque += np.cross(np.asarray(data.xipos[c], dtype=float), f) + applied[3:]
     return Grasp(contacts), np.concatenate([force_total, torque])
 
 
 def mujoco_contact_forces(model: Any, data: Any, body: Union[int, str]) -> dict[str, np.ndarray]:
-    """MuJoCo's own contact forces on ``body`` (``mj_contactForce``), in the
-    form of an allocation and in the order of :func:`grasp_from_mujoco`'s
-    contacts: ``forces`` ``(k, 3)`` (N, world frame, applied to the body),
+    """MuJoCo's own contact forces on the object rooted at ``body``
+    (``mj_contactForce``), in the form of an allocation and in the order of
+    :func:`grasp_from_mujoco`'s contacts: ``forces`` ``(k, 3)`` (N, world frame, applied to the body),
     ``normal_forces``, ``tangential_forces`` ``(k, 3)`` and ``torsions``
     (N·m about the inward normal)."""
     import mujoco

@@ -44,7 +44,9 @@ def solve_json_batch(batch: Any, threads: Optional[int] = 1) -> Any:
             return batch.column(name).to_pylist() if name in batch.column_names else None
         return list(batch[name]) if name in batch else None
 
-    texts = [str(t) for t in column("text") or []]
+    # A null text is no problem, and reads as one that is not JSON (it was
+    # solved as the text "None").
+    texts = ["" if t is None else str(t) for t in column("text") or []]
     files = column("file")
     lines = column("line")
     out = solve_lines(
@@ -56,7 +58,8 @@ def solve_json_batch(batch: Any, threads: Optional[int] = 1) -> Any:
     if hasattr(batch, "column_names"):
         import pyarrow as pa
 
-        return pa.table({"solution": out})
+        # Typed, so that an empty block's schema is every block's.
+        return pa.table({"solution": pa.array(out, type=pa.string())})
     return {"solution": np.array(out, dtype=object)}
 
 
@@ -70,14 +73,19 @@ def solve_array_batch(
     6)``) to the columns of :func:`screwgrasp.allocate_batch` (``status``
     as strings). ``options`` go to it (``model``, ``objective``, ...)."""
 
-    def stack(name: str) -> np.ndarray:
-        return np.stack([np.asarray(x, dtype=np.float64) for x in batch[name]])
+    def stack(name: str, tail: tuple[int, ...]) -> np.ndarray:
+        column = batch[name]
+        if len(column) == 0:
+            # An empty block: no grasps, of however many contacts.
+            empty = np.asarray(column, dtype=np.float64)
+            return empty if empty.ndim == len(tail) + 1 else np.zeros((0, *tail))
+        return np.stack([np.asarray(x, dtype=np.float64) for x in column])
 
     out = allocate_batch(
-        stack("positions"),
-        stack("normals"),
-        stack("friction"),
-        stack("wrench"),
+        stack("positions", (0, 3)),
+        stack("normals", (0, 3)),
+        stack("friction", (0,)),
+        stack("wrench", (6,)),
         threads=threads,
         **options,
     )
