@@ -140,6 +140,16 @@ pub enum InputErrorKind {
         /// The least ratio accepted.
         limit: Real,
     },
+    /// Fewer entries than a command needs.
+    #[error("needs at least {min} entries for {purpose}, found {found}")]
+    TooFew {
+        /// The entries found.
+        found: usize,
+        /// The least it needs.
+        min: usize,
+        /// What needs them (`locate (the first two contacts' normal lines)`).
+        purpose: &'static str,
+    },
     /// An integer too large for the machine's counts (beyond 64 bits).
     #[error("is an integer beyond 64 bits")]
     IntegerTooLarge,

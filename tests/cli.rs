@@ -1218,15 +1218,17 @@ fn the_analytic_comparison_reads_right_for_every_load() {
 
 #[test]
 fn every_command_exits_1_on_solver_trouble() {
-    // The bundled tripod with one soft finger of torsional coefficient
-    // 1e20 m: beyond what either engine resolves (tests/degenerate.rs),
-    // so a solver failure, which solve, rank, bench and locate all report
+    // The bundled tripod with its third finger soft, of torsional
+    // coefficient 1e20 m: beyond what either engine resolves
+    // (tests/degenerate.rs), so a solver failure, which solve, rank, bench
+    // and locate (the third contact is its finger's template) all report
     // with exit 1 (rank, bench and locate once exited 0). Should the
-    // engines learn to solve it, this test needs a harder input.
+    // engines learn to solve it, this test needs a harder input: the first
+    // finger so, solved since the screw path's map and load share a frame.
     let dir = tempfile::tempdir().unwrap();
     let mut v = bundled_tripod();
-    v["contacts"][0]["model"] = "soft".into();
-    v["contacts"][0]["torsional_friction"] = 1e20.into();
+    v["contacts"][2]["model"] = "soft".into();
+    v["contacts"][2]["torsional_friction"] = 1e20.into();
     let f = dir.path().join("spin.json");
     std::fs::write(&f, v.to_string()).unwrap();
     let f = f.display().to_string();

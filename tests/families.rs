@@ -417,6 +417,57 @@ fn locate_with_a_load_marks_the_candidate_that_needs_least_force() {
     assert_eq!(out.least_force, Some(best));
 }
 
+/// The file's third contact is the third finger's template with its
+/// normal-force bounds: a candidate that cannot be held within them is
+/// infeasible (it was ranked as held, the bounds dropped), and a lower
+/// bound raises its objective as in the grasp built here.
+#[test]
+fn locate_keeps_the_third_fingers_bounds() {
+    use screwgrasp::problem::{LocateOut, Problem};
+    let p = problem_file("problems/locate_third_finger.json");
+    let cs = p.grasp.contacts().to_vec();
+    // A template third contact (where it sits plays no part): a point
+    // contact with μ = 0.6.
+    let template = screwgrasp::Contact::new(
+        Vector3::new(0.0, 0.0, 0.03),
+        Vector3::new(0.0, 0.0, -1.0),
+        screwgrasp::ContactModel::Point { friction: 0.6 },
+    )
+    .unwrap();
+    let settings = Settings::default();
+    for (lo, hi) in [(0.0, Some(0.3)), (3.0, None), (0.5, Some(5.0))] {
+        let third = template.with_normal_force_bounds(lo, hi).unwrap();
+        let bounded = Problem {
+            grasp: Grasp::new(vec![cs[0], cs[1], third]).unwrap(),
+            ..p.clone()
+        };
+        let out = LocateOut::new(&bounded).unwrap();
+        assert!(!out.candidates.is_empty());
+        for c in &out.candidates {
+            let finger =
+                screwgrasp::Contact::new(c.position.into(), c.normal.into(), template.model)
+                    .unwrap()
+                    .with_normal_force_bounds(lo, hi)
+                    .unwrap();
+            let g = Grasp::new(vec![cs[0], cs[1], finger]).unwrap();
+            let a = allocate(&g, &p.external, &p.task, &settings).unwrap();
+            let got = c.allocation.as_ref().unwrap();
+            assert_eq!(got.status, a.status.name(), "bounds {lo} to {hi:?}");
+            if let Some(expected) = a.objective_value() {
+                // Solved in full, or left as an interval the order needed no
+                // further.
+                match got.worst_value {
+                    Some(v) => assert_close(v, expected, expected, 1e-7, "candidate"),
+                    None => {
+                        let (l, h) = (got.lower_bound.unwrap(), got.upper_bound.unwrap());
+                        assert!(l <= expected * (1.0 + 1e-9) && expected <= h * (1.0 + 1e-7));
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The command line: `rank` on the bundled candidates orders them as their
 /// full worst cases do; mixed objectives are refused.
 #[test]

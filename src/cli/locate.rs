@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::ContactModel;
-use screwgrasp::problem::LocateOut;
+use screwgrasp::problem::{LocateOut, third_finger};
+use screwgrasp::{Contact, ContactModel};
 
 use super::io::one_line;
 use super::table::{num, vec3, worst_value};
@@ -16,8 +16,9 @@ use super::{Exit, Failure, Out, read_problem, shown};
 /// grasp is allocated against it (the worst case over the set) and the one
 /// that needs the least force is marked.
 ///
-/// The third finger is given the model of the file's third contact if it
-/// has one, else that of the first.
+/// The third finger is given the model and the normal-force bounds of the
+/// file's third contact if it has one, else the model of the first
+/// (unbounded).
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  screwgrasp locate problems/locate_third_finger.json --json")]
 pub struct Args {
@@ -28,28 +29,36 @@ pub struct Args {
     json: bool,
 }
 
-/// A contact model in words, for the explanation line.
-fn finger_model(m: &ContactModel) -> String {
-    match m {
+/// The third finger in words, for the explanation line: its model and
+/// its normal-force bounds.
+fn finger(c: &Contact) -> String {
+    let model = match c.model {
         ContactModel::Frictionless => "frictionless".to_string(),
         ContactModel::Point { friction } => format!("a point contact with μ = {friction}"),
         ContactModel::Soft {
             friction,
             torsional_friction,
         } => format!("soft with μ = {friction}, γ = {torsional_friction} m"),
-    }
+    };
+    let (lo, hi) = (c.min_normal_force, c.max_normal_force);
+    let bounds = match hi {
+        None if lo == 0.0 => String::new(),
+        None => format!(", normal force at least {lo} N"),
+        Some(hi) if lo == 0.0 => format!(", normal force at most {hi} N"),
+        Some(hi) => format!(", normal force {lo} to {hi} N"),
+    };
+    format!("{model}{bounds}")
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let p = read_problem(&args.file)?;
     let file = shown(&args.file);
     let result = LocateOut::new(&p).map_err(|e| Failure::Input(format!("{file}: {e}")))?;
-    let (Some(shape), Some(first)) = (&p.object, p.grasp.contacts().first()) else {
+    let (Some(shape), Some(third)) = (&p.object, third_finger(&p.grasp)) else {
         return Err(Failure::Internal(format!(
             "{file}: locate without an object"
         )));
     };
-    let finger = p.grasp.contacts().get(2).unwrap_or(first).model;
     // Exit 1 where a candidate's allocation ran into solver trouble.
     let troubled = result.candidates.iter().any(|c| {
         c.allocation
@@ -93,7 +102,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         )?;
         out.line(format!(
             "  to the normal); \"force closure\" judges the whole grasp, the third finger {}",
-            finger_model(&finger)
+            finger(&third)
         ))?;
     }
     for (i, c) in result.candidates.iter().enumerate() {

@@ -281,12 +281,30 @@ fn rank_candidates(
     (best, Some(ranking.programs_solved))
 }
 
+/// The template of `locate`'s third finger: the grasp's third contact (its
+/// model and its normal-force bounds; the bounds were once dropped, and a
+/// candidate that could not be held within them was ranked as held), or
+/// without one the first contact's model, unbounded. `None` for a grasp of
+/// no contacts. Its position and normal are the template's, not a
+/// candidate's.
+pub fn third_finger(grasp: &Grasp) -> Option<Contact> {
+    let cs = grasp.contacts();
+    cs.get(2).copied().or_else(|| {
+        cs.first().map(|c| Contact {
+            min_normal_force: 0.0,
+            max_normal_force: None,
+            ..*c
+        })
+    })
+}
+
 impl LocateOut {
     /// Where a third contact should go (§3): the axis of the Lie bracket
     /// `[F1, F2]` of the first two contacts' normal lines, where it meets
     /// the problem's `object`, and whether each resulting three-contact
-    /// grasp is force closure (the third finger with the model of the
-    /// file's third contact if it has one, else the first's). Given a load
+    /// grasp is force closure (the third finger with the model and the
+    /// normal-force bounds of the file's third contact if it has one, else
+    /// the first's model, unbounded). Given a load
     /// (a non-zero `external_wrench` or a `disturbance`) each candidate
     /// grasp is ranked by its worst-case objective ([`RankingOut`]), and
     /// the least is marked. Errors: no `object`, or fewer than two
@@ -304,13 +322,15 @@ impl LocateOut {
         if cs.len() < 2 {
             return Err(InputError::new(
                 "contacts",
-                InputErrorKind::NeededFor {
-                    purpose: "locate (the first two contacts)",
+                InputErrorKind::TooFew {
+                    found: cs.len(),
+                    min: 2,
+                    purpose: "locate (the first two contacts' normal lines)",
                 },
             ));
         }
         let (f1, f2) = (cs[0].normal_line(), cs[1].normal_line());
-        let finger = cs.get(2).unwrap_or(&cs[0]).model;
+        let template = third_finger(&p.grasp).unwrap_or(cs[0]);
         let result = match locate_third_contact(&f1, &f2, shape) {
             Ok(third) => {
                 let mut grasps = Vec::new();
@@ -319,7 +339,13 @@ impl LocateOut {
                     .iter()
                     .enumerate()
                     .map(|(k, c)| {
-                        let grasp = Contact::new(c.position, c.normal.into_inner(), finger)
+                        let grasp = Contact::new(c.position, c.normal.into_inner(), template.model)
+                            .and_then(|third| {
+                                third.with_normal_force_bounds(
+                                    template.min_normal_force,
+                                    template.max_normal_force,
+                                )
+                            })
                             .and_then(|third| Grasp::new(vec![cs[0], cs[1], third]));
                         let closes = grasp
                             .as_ref()

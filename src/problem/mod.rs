@@ -15,6 +15,7 @@ mod write;
 
 pub use analysis::{
     AnalysisOut, AxisOut, CandidateOut, ClosedFormOut, ClosureOut, GraspMatrixOut, LocateOut,
+    third_finger,
 };
 pub use rank::{RankedOut, RankingOut};
 pub use read::{read_disturbance, read_limited};
