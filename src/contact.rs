@@ -130,7 +130,8 @@ pub struct Contact {
     pub max_normal_force: Option<Real>,
 }
 
-fn unit_normal(normal: Vector3) -> Result<UnitVector3, InputError> {
+/// `normal` normalised, or an error naming `normal` for a zero vector.
+pub(crate) fn unit_normal(normal: Vector3) -> Result<UnitVector3, InputError> {
     if let Some(i) = normal.iter().position(|c| !c.is_finite()) {
         return Err(InputError::new(
             format!("normal[{i}]"),
@@ -204,38 +205,55 @@ impl Contact {
     }
 
     /// Checks every field; errors name the field (`normal`, `friction`, ...).
+    /// The first of [`Contact::problems`].
     pub fn validate(&self) -> Result<(), InputError> {
-        check_magnitude3("position", &self.position)?;
+        self.problems().into_iter().next().map_or(Ok(()), Err)
+    }
+
+    /// Every field's error, in field order (`validate` lists every error
+    /// in a file, not only the first of each contact).
+    pub fn problems(&self) -> Vec<InputError> {
+        let mut out = Vec::new();
+        let mut keep = |r: Result<(), InputError>| {
+            if let Err(e) = r {
+                out.push(e);
+            }
+        };
+        keep(check_magnitude3("position", &self.position));
         let n = self.normal.into_inner();
         if !is_finite3(&n) || (n.norm() - 1.0).abs() > 1e-12 {
-            return Err(InputError::new("normal", InputErrorKind::NotUnit));
+            keep(Err(InputError::new("normal", InputErrorKind::NotUnit)));
         }
         match self.model {
             ContactModel::Frictionless => {}
-            ContactModel::Point { friction } => check_nonnegative("friction", friction)?,
+            ContactModel::Point { friction } => keep(check_nonnegative("friction", friction)),
             ContactModel::Soft {
                 friction,
                 torsional_friction,
             } => {
-                check_nonnegative("friction", friction)?;
-                check_nonnegative("torsional_friction", torsional_friction)?;
+                keep(check_nonnegative("friction", friction));
+                keep(check_nonnegative("torsional_friction", torsional_friction));
             }
         }
-        check_nonnegative("min_normal_force", self.min_normal_force)?;
+        keep(check_nonnegative("min_normal_force", self.min_normal_force));
         if let Some(max) = self.max_normal_force {
-            check_nonnegative("max_normal_force", max)?;
-            if max < self.min_normal_force {
-                return Err(InputError::new(
+            let valid = check_nonnegative("max_normal_force", max);
+            let fine = valid.is_ok();
+            keep(valid);
+            // Below a minimum that is itself valid.
+            let lo = self.min_normal_force;
+            if fine && check_nonnegative("", lo).is_ok() && max < lo {
+                keep(Err(InputError::new(
                     "max_normal_force",
                     InputErrorKind::BelowOther {
                         value: max,
                         other: "min_normal_force",
-                        bound: self.min_normal_force,
+                        bound: lo,
                     },
-                ));
+                )));
             }
         }
-        Ok(())
+        out
     }
 
     /// The unit normal line `N = (ν ; p × ν)` (the paper's `N_i`, §5).

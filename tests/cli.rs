@@ -1322,6 +1322,44 @@ fn validate_reports_agent_errors_beside_contact_errors() {
 }
 
 #[test]
+fn validate_reports_every_error_of_a_contact() {
+    // Each contact's first error once hid the rest (a zero normal its
+    // negative friction; a missing torsional coefficient its bad position),
+    // and a margin out of range went unjudged beside an unknown objective.
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("many.json");
+    std::fs::write(
+        &f,
+        r#"{"contacts": [{"position": [0, 0], "normal": [0, 0, 0], "friction": -1, "model": "soft"},
+                         {"position": [0, 0, 0], "normal": [0, 0, 1], "friction": 0.5, "min_normal_force": -1, "max_normal_force": -2}],
+            "external_wrench": {"force": [0, 0, -1]}, "friction_margin": 2, "objective": "x"}"#,
+    )
+    .unwrap();
+    let r = run(&["validate", &f.display().to_string()]);
+    assert_eq!(r.code, 2);
+    let fields: Vec<&str> = r
+        .stdout
+        .lines()
+        .map(|l| l.split(": ").nth(1).unwrap_or_default())
+        .collect();
+    assert_eq!(
+        fields,
+        [
+            "contacts[0].position",
+            "contacts[0].torsional_friction",
+            "contacts[0].normal",
+            "contacts[0].friction",
+            "contacts[1].min_normal_force",
+            "contacts[1].max_normal_force",
+            "objective",
+            "friction_margin",
+        ],
+        "{}",
+        r.stdout
+    );
+}
+
+#[test]
 fn names_from_the_file_reach_the_terminal_escaped() {
     // A problem or agent name with an escape sequence, a carriage return or
     // a newline once reached the terminal raw in `solve`'s, `analyze`'s and

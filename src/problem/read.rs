@@ -26,10 +26,10 @@ use serde_json::{Map, Value};
 use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
 use crate::agent::{Agent, JointModel, validate_agents};
 use crate::allocate::{Disturbance, Objective, Task};
-use crate::contact::{Contact, ContactModel};
+use crate::contact::{Contact, ContactModel, unit_normal};
 use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
 use crate::grasp::Grasp;
-use crate::math::{Matrix3, Real, Rotation3, Vector3};
+use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3};
 use crate::shape::{Shape, proper_rotation};
 use crate::spatial::Wrench;
 
@@ -243,12 +243,23 @@ fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
     let gamma = walk.opt_number(map.get("torsional_friction"), &g_path);
     let lo = walk.opt_number(map.get("min_normal_force"), &at("min_normal_force"));
     let hi = walk.opt_number(map.get("max_normal_force"), &at("max_normal_force"));
-    let (model, friction, gamma) = (model?, friction?, gamma?);
+    // Every field is judged on its own, so that `validate` lists each error
+    // of a contact, not only its first: a field that could not be read
+    // (its error recorded) stands in as absent, and the contact as invalid.
+    let mut ok = [&position, &normal].iter().all(|v| v.is_some())
+        && [&friction, &gamma, &lo, &hi].iter().all(|v| v.is_some());
+    let (friction, gamma, lo, hi) = (
+        friction.flatten(),
+        gamma.flatten(),
+        lo.flatten(),
+        hi.flatten(),
+    );
     let refuse = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
         if given.is_some() {
             walk.errors
                 .push(InputError::new(path, InputErrorKind::NotForModel { model }));
         }
+        given.is_none()
     };
     let need = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
         if given.is_none() {
@@ -257,41 +268,54 @@ fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
                 InputErrorKind::RequiredForModel { model },
             ));
         }
-        given
+        given.is_some()
     };
+    // The model, its missing coefficients standing in as 0 (then refused).
+    let mu = friction.unwrap_or(0.0);
     let model = match model {
-        "frictionless" => {
-            refuse(walk, friction, &mu_path, "frictionless");
-            refuse(walk, gamma, &g_path, "frictionless");
-            (friction.is_none() && gamma.is_none()).then_some(ContactModel::Frictionless)
+        None => {
+            ok = false;
+            ContactModel::Point { friction: mu }
         }
-        "soft" => {
-            let mu = need(walk, friction, &mu_path, "soft");
-            let g = need(walk, gamma, &g_path, "soft");
-            match (mu, g) {
-                (Some(friction), Some(torsional_friction)) => Some(ContactModel::Soft {
-                    friction,
-                    torsional_friction,
-                }),
-                _ => None,
+        Some("frictionless") => {
+            ok &= refuse(walk, friction, &mu_path, "frictionless");
+            ok &= refuse(walk, gamma, &g_path, "frictionless");
+            ContactModel::Frictionless
+        }
+        Some("soft") => {
+            ok &= need(walk, friction, &mu_path, "soft");
+            ok &= need(walk, gamma, &g_path, "soft");
+            ContactModel::Soft {
+                friction: mu,
+                torsional_friction: gamma.unwrap_or(0.0),
             }
         }
-        _ => {
-            refuse(walk, gamma, &g_path, "point");
-            let mu = need(walk, friction, &mu_path, "point");
-            mu.filter(|_| gamma.is_none())
-                .map(|friction| ContactModel::Point { friction })
+        Some(_) => {
+            ok &= refuse(walk, gamma, &g_path, "point");
+            ok &= need(walk, friction, &mu_path, "point");
+            ContactModel::Point { friction: mu }
         }
     };
-    let (model, lo, hi) = (model?, lo?, hi?);
-    // Where the position or normal could not be read, their errors are
-    // recorded already: the rest is still checked, with valid stand-ins.
-    let (ok, p, n) = match (position, normal) {
-        (Some(p), Some(n)) => (true, p, n),
-        (p, n) => (false, p.unwrap_or_default(), n.unwrap_or_else(Vector3::z)),
+    let normal = match normal.map(unit_normal) {
+        Some(Ok(n)) => n,
+        Some(Err(e)) => {
+            walk.errors.push(e.within(path));
+            ok = false;
+            UnitVector3::new_unchecked(Vector3::z())
+        }
+        None => UnitVector3::new_unchecked(Vector3::z()),
     };
-    let c = walk.take(path, Contact::new(p, n, model))?;
-    let c = walk.take(path, c.with_normal_force_bounds(lo.unwrap_or(0.0), hi))?;
+    let c = Contact {
+        position: position.unwrap_or_default(),
+        normal,
+        model,
+        min_normal_force: lo.unwrap_or(0.0),
+        max_normal_force: hi,
+    };
+    for e in c.problems() {
+        walk.errors.push(e.within(path));
+        ok = false;
+    }
     ok.then_some(c)
 }
 
@@ -616,13 +640,12 @@ fn problem(doc: &Value) -> Result<Problem, ProblemError> {
         None => Some(0.0),
         Some(v) => walk.number(v, "friction_margin"),
     };
-    let task = match (objective, margin) {
-        (Some(objective), Some(margin)) => {
-            let task = Task::new(objective).with_friction_margin(margin);
-            walk.take("", task.validate()).map(|_| task)
-        }
-        _ => None,
-    };
+    // The margin is judged whether or not the objective could be read.
+    let task = margin.and_then(|margin| {
+        let task = Task::new(objective.unwrap_or_default()).with_friction_margin(margin);
+        let valid = walk.take("", task.validate());
+        objective.and(valid).map(|_| task)
+    });
     let object = match map.get("object") {
         None => Some(None),
         Some(v) => object(&mut walk, v).map(Some),
