@@ -10,15 +10,15 @@ use crate::error::{InputError, InputErrorKind};
 use crate::math::{Real, Vector3};
 use crate::spatial::Wrench;
 
-/// The largest number of contacts a grasp may have. The cone program's size
-/// and memory grow linearly in the number of contacts (measured: about
-/// 3.5 KiB each, 60 MiB peak for 16 000 contacts); 100 000 contacts fit in
-/// some 400 MiB, while a larger count is far more likely a generator's bug
 /// Contacts all closer to their centroid than this fraction of their
 /// distance from the origin coincide ([`Grasp::spread`]): double precision
 /// cannot tell them apart from one point.
 pub const COINCIDENT: Real = 1e-12;
 
+/// The largest number of contacts a grasp may have. The cone program's size
+/// and memory grow linearly in the number of contacts (measured: about
+/// 3.5 KiB each, 60 MiB peak for 16 000 contacts); 100 000 contacts fit in
+/// some 400 MiB, while a larger count is far more likely a generator's bug
 /// than a grasp.
 pub const MAX_CONTACTS: usize = 100_000;
 

@@ -38,6 +38,26 @@ pub type Columns = SMatrix<Real, 6, 4>;
 /// cap is refused as unverified.
 pub const BOUND_CAP: Real = 1e9;
 
+/// A load's torque below this fraction of the torques that cancel in it
+/// (`|τ(o)| + |f × c|`) is rounding, not a torque: some 5000 roundings of
+/// those terms (a torque written as `p × f` in decimal is off by about
+/// 1e-17 of them).
+pub const TORQUE_ROUNDING: Real = 1e-12;
+
+/// The load's torque about `c` (N·m), zero where it is rounding
+/// ([`TORQUE_ROUNDING`]). With every contact at one point, a load through
+/// it whose torque about it came out at 1e-18 N·m was declared impossible
+/// to hold, and its lever of 1e-19 m made the length scale.
+pub fn load_torque_at(external: &Wrench, c: &Vector3) -> Vector3 {
+    let t = external.torque_at(c);
+    let terms = external.torque.norm() + external.force.cross(c).norm();
+    if t.norm() <= TORQUE_ROUNDING * terms {
+        Vector3::zeros()
+    } else {
+        t
+    }
+}
+
 /// The length scale `L` (m) of a problem: the contacts' spread about their
 /// centroid, or, where a soft finger's torsion reaches further, the torque
 /// per newton that the load asks of it: `min(γ, |τ(c)| / |f|)` (`γ` alone
@@ -51,7 +71,7 @@ pub fn length_scale(grasp: &Grasp, external: &Wrench) -> Real {
         .iter()
         .map(|c| c.model.torsional_friction())
         .fold(0.0, Real::max);
-    let lever = external.torque_at(&grasp.centroid()).norm() / external.force.norm();
+    let lever = load_torque_at(external, &grasp.centroid()).norm() / external.force.norm();
     if spread > 0.0 && spread.is_finite() {
         // A soft finger's torsion reaches γ n: contacts closer together
         // than that make the load's torque through it, not through their
@@ -76,7 +96,7 @@ pub fn length_scale(grasp: &Grasp, external: &Wrench) -> Real {
 /// zero. Every tolerance on forces is relative to it.
 pub fn force_scale(grasp: &Grasp, external: &Wrench, center: &Vector3, length: Real) -> Real {
     let f = external.force.norm();
-    let t = external.torque_at(center).norm() / length;
+    let t = load_torque_at(external, center).norm() / length;
     let lo = grasp
         .contacts()
         .iter()

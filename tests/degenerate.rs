@@ -59,6 +59,39 @@ fn all_contacts_at_one_point() {
 }
 
 #[test]
+fn a_load_through_the_common_point_is_held_whatever_its_rounding() {
+    // Contacts at one point and a load whose torque about it is rounding
+    // (written as p × f in decimal, or computed so in floating point): a
+    // reviewer's 351 such problems came back "infeasible", their escape
+    // twists noise, and the lever of 1e-19 m made the length scale. Each
+    // optimum equals the same grasp's moved to the origin with no torque.
+    let mut r = rng(31);
+    for trial in 0..60 {
+        let p = vec3(&mut r, [0.05, 1.0, 100.0][trial % 3]);
+        let f = v(r.random_range(-1.0..1.0), r.random_range(-1.0..1.0), -8.0);
+        let normals = [v(0.3, 0.0, 1.0), v(-0.3, 0.0, 1.0), v(0.0, 0.3, 1.0)];
+        let at = |q: Vector3| {
+            Grasp::new(normals.map(|n| Contact::point(q, n, 0.5).unwrap()).to_vec()).unwrap()
+        };
+        let here = Wrench::new(f, p.cross(&f));
+        let moved = Wrench::new(f, Vector3::zeros());
+        for objective in Objective::ALL {
+            let task = Task::new(objective);
+            let a = allocate(&at(p), &here, &task, &Settings::default()).unwrap();
+            let b = allocate(&at(Vector3::zeros()), &moved, &task, &Settings::default()).unwrap();
+            let what = format!("trial {trial}, {objective}: at {p:?}");
+            assert_answer(&at(p), &here, &task, &a, false, &what);
+            let (x, y) = (a.objective_value(), b.objective_value());
+            assert!(
+                x.zip(y).is_some_and(|(x, y)| (x - y).abs() <= 1e-9 * y),
+                "{what}: {} {x:?} against {y:?} at the origin",
+                a.status
+            );
+        }
+    }
+}
+
+#[test]
 fn many_soft_and_point_fingers_at_one_point_or_nearly() {
     // Soft and point fingers round one point (nine or more copies of a
     // point average to one 1e-18 m away, a spread that once counted as a

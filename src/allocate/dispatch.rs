@@ -20,7 +20,7 @@ use super::solve::{self, Solved};
 use super::verify::{agent_forces, check_forces};
 use crate::grasp::Grasp;
 use crate::math::Vector3;
-use crate::scaled::{Scaling, length_scale};
+use crate::scaled::{Scaling, length_scale, load_torque_at};
 use crate::spatial::{Twist, Wrench};
 
 /// The formulation chosen for a grasp and task, before any load.
@@ -139,7 +139,7 @@ fn coincident_infeasible(grasp: &Grasp, external: &Wrench, task: &Task) -> Optio
             }
         }
     }
-    let torque = external.torque_at(&center);
+    let torque = load_torque_at(external, &center);
     let mut perp = torque;
     for a in &axes {
         perp -= a * a.dot(&perp);

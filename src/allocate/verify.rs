@@ -12,7 +12,7 @@ use super::solution::{AgentForces, AgentMotion, Certificate, ContactForce};
 use crate::agent::{Agent, AgentLimit};
 use crate::grasp::Grasp;
 use crate::math::{Real, Vector3};
-use crate::scaled::{force_scale, length_scale};
+use crate::scaled::{force_scale, length_scale, load_torque_at};
 use crate::spatial::Wrench;
 
 /// The largest equilibrium residual an `optimal` answer may have, relative
@@ -324,7 +324,8 @@ fn certificate_terms(
     if certificate.agents.len() > grasp.agents().len() {
         return None;
     }
-    let torque_c = external.torque_at(&center);
+    // A torque at rounding level is none: it proves nothing.
+    let torque_c = load_torque_at(external, &center);
     let p_ext = external.force.dot(&v_c) + torque_c.dot(&omega);
     let mut total = p_ext;
     // The load's power is measured against the sizes of its two terms, not

@@ -12,7 +12,9 @@
 //! coefficient `γ` reaches further, `min(γ, |τ(c)| / |f|)` (the torque per
 //! newton the load asks for; `γ` for a couple or no load); where the
 //! contacts coincide the larger of `γ` and the load's lever `|τ(c)| / |f|`,
-//! else 1 m. The force scale `F` is the largest of `|f_ext|`,
+//! else 1 m. A torque `τ(c)` below 1e-12 of the torques that cancel in it
+//! (`|τ(o)| + |c × f|`) is rounding and counts as zero in the scales, as
+//! does a spread within 1e-12 of the contacts' distance from the origin. The force scale `F` is the largest of `|f_ext|`,
 //! `|τ_ext(c)| / L`, the lower bounds and the returned contact forces.
 //! Forces are judged against `F`, torques against `F L`; except the
 //! equilibrium residual, judged against the load's part of `F` (not the
@@ -26,6 +28,16 @@ use screwgrasp::{
     Twist, Vector3, Wrench,
 };
 
+/// The load's torque about `c`, zero where it is rounding (the module docs).
+fn torque_about(w: &Wrench, c: &Vector3) -> Vector3 {
+    let t = w.torque - c.cross(&w.force);
+    if t.norm() <= 1e-12 * (w.torque.norm() + c.cross(&w.force).norm()) {
+        Vector3::zeros()
+    } else {
+        t
+    }
+}
+
 /// The problem's own length scale `L` (m), as the module docs define it.
 pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
     let cs = grasp.contacts();
@@ -34,6 +46,10 @@ pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
         .iter()
         .map(|c| (c.position - c0).norm())
         .fold(0.0, Real::max);
+    // A spread within 1e-12 of the contacts' distance from the origin is
+    // the centroid's rounding: they coincide.
+    let reach = cs.iter().map(|c| c.position.norm()).fold(0.0, Real::max);
+    let spread = if spread <= 1e-12 * reach { 0.0 } else { spread };
     let gamma = cs
         .iter()
         .map(|c| match c.model {
@@ -43,8 +59,7 @@ pub fn length_scale(grasp: &Grasp, w: &Wrench) -> Real {
             _ => 0.0,
         })
         .fold(0.0, Real::max);
-    let torque_c = w.torque - c0.cross(&w.force);
-    let lever = torque_c.norm() / w.force.norm();
+    let lever = torque_about(w, &c0).norm() / w.force.norm();
     if spread > 0.0 {
         // Torsion's reach, as far as the load asks for it.
         let reach = if lever.is_nan() {
@@ -111,7 +126,7 @@ pub fn measure(grasp: &Grasp, w: &Wrench, task: &Task, a: &Allocation) -> Measur
     let l = length_scale(grasp, w);
     let torque_c = w.torque - c0.cross(&w.force);
     let lo = cs.iter().map(|c| c.min_normal_force).fold(0.0, Real::max);
-    let load = w.force.norm().max(torque_c.norm() / l).max(lo);
+    let load = w.force.norm().max(torque_about(w, &c0).norm() / l).max(lo);
     let largest = opt
         .contacts
         .iter()
