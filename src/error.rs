@@ -253,8 +253,8 @@ pub enum InputErrorKind {
     /// A later format version than this build reads.
     #[error("format {found} is newer than this screwgrasp reads (format 1); upgrade screwgrasp")]
     NewerFormat {
-        /// The version in the file.
-        found: u64,
+        /// The version in the file, as written.
+        found: String,
     },
     /// A `format` that is not a version number.
     #[error("must be 1, got {found}")]

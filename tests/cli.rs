@@ -662,6 +662,18 @@ fn broken_inputs_exit_2_with_one_line_naming_the_field() {
             "format: must be 1",
         ),
         (
+            // A version past 64 bits is a later version too (it was "must
+            // be 1"), shown as JSON reads it.
+            "huge_format",
+            with_top(r#""format": 18446744073709551617"#),
+            "format: format 1.8446744073709552e+19 is newer",
+        ),
+        (
+            "fractional_format",
+            with_top(r#""format": 1.5"#),
+            "format: must be 1",
+        ),
+        (
             "zero_normal",
             with_contact(r#"{"position": [0, 0, 0], "normal": [0, 0, 0], "friction": 0.5}"#),
             "contacts[1].normal: must be non-zero",

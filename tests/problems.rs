@@ -43,6 +43,16 @@ fn every_bundled_problem_is_valid_and_named() {
 }
 
 #[test]
+fn the_format_version_is_a_whole_number_however_written() {
+    let text = std::fs::read_to_string("problems/tripod_sphere.json").unwrap();
+    let plain = Problem::from_json(&text).unwrap();
+    for version in ["1", "1.0", "1e0"] {
+        let written = text.replacen('{', &format!("{{\"format\": {version},"), 1);
+        assert_eq!(Problem::from_json(&written).unwrap(), plain, "{version}");
+    }
+}
+
+#[test]
 fn the_generic_tripod_takes_the_screw_path_and_saves_on_the_analytic_allocation() {
     let p = load("tripod_sphere");
     let a = solve(&p);

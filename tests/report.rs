@@ -229,3 +229,59 @@ fn report_writes_a_self_contained_page_with_the_solved_numbers() {
     assert!(!console.is_empty(), "a script error went unnoticed");
     let _: PathBuf = shot;
 }
+
+#[test]
+fn odd_file_and_problem_names_stay_text_and_links_in_the_markdown() {
+    // A file `a b?.json` gave links `](usage_a b?.svg)` that Markdown cut at
+    // the space and a browser at the `?`, and a problem's name went into
+    // report.md as raw HTML (`<script>` ran in a viewer).
+    let dir = tempfile::tempdir().unwrap();
+    let problems = dir.path().join("problems");
+    std::fs::create_dir(&problems).unwrap();
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("problems/tripod_sphere.json").unwrap())
+            .unwrap();
+    v["name"] = "<script>alert(1)</script> & [x]".into();
+    std::fs::write(problems.join("a b?.json"), v.to_string()).unwrap();
+    let out = dir.path().join("report");
+    let r = bin()
+        .args(["report", "--repeat", "1", "--problems"])
+        .arg(&problems)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(!md.contains("<script"), "{md}");
+    assert!(
+        md.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp;"),
+        "{md}"
+    );
+    let decode = |s: &str| {
+        let b = s.as_bytes();
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < b.len() {
+            if b[i] == b'%' {
+                out.push(u8::from_str_radix(&s[i + 1..i + 3], 16).unwrap());
+                i += 3;
+            } else {
+                out.push(b[i]);
+                i += 1;
+            }
+        }
+        String::from_utf8(out).unwrap()
+    };
+    let links: Vec<String> = md
+        .lines()
+        .filter_map(|l| l.strip_prefix("!["))
+        .filter_map(|l| l.rsplit("](").next())
+        .map(|l| l.trim_end_matches(')').to_string())
+        .collect();
+    assert!(links.iter().any(|l| l == "usage_a%20b%3F.svg"), "{links:?}");
+    for l in &links {
+        assert!(!l.contains(' ') && !l.contains('?'), "{l}");
+        assert!(out.join(decode(l)).is_file(), "{l}: no such figure");
+    }
+}

@@ -13,7 +13,7 @@ use super::{analyze, batch, bench, generate, locate, rank, report, solve, valida
 #[derive(Parser, Debug)]
 #[command(name = "screwgrasp", version, about, long_about = None)]
 #[command(
-    after_help = "Examples:\n  screwgrasp solve problems/tripod_sphere.json\n  screwgrasp batch problems --out solutions.jsonl\n\nExit codes: 0 ran to a conclusion (optimal or infeasible), 1 solver failure, 2 invalid input or usage."
+    after_help = "Examples:\n  screwgrasp solve problems/tripod_sphere.json\n  screwgrasp batch problems --out solutions.jsonl\n\nExit codes: 0 ran to a conclusion (optimal or infeasible), 1 solver failure (or a failure that is not the input's, such as a full disk), 2 invalid input or usage."
 )]
 pub struct Cli {
     #[command(subcommand)]

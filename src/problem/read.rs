@@ -558,11 +558,16 @@ fn format_version(v: Option<&Value>) -> Result<(), InputError> {
     let Some(v) = v else {
         return Ok(());
     };
-    match v.as_u64() {
-        Some(FORMAT_VERSION) => Ok(()),
-        Some(n) if n > FORMAT_VERSION => Err(InputError::new(
+    // A whole number, however written (`1`, `1.0`, `2e19`): 1 is this
+    // format, a larger one a later version.
+    let version = v.as_f64().filter(|x| x.fract() == 0.0);
+    match version {
+        Some(x) if x == FORMAT_VERSION as Real => Ok(()),
+        Some(x) if x > FORMAT_VERSION as Real => Err(InputError::new(
             "format",
-            InputErrorKind::NewerFormat { found: n },
+            InputErrorKind::NewerFormat {
+                found: v.to_string(),
+            },
         )),
         _ => Err(InputError::new(
             "format",

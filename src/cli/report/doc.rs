@@ -28,21 +28,47 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// Escapes text for Markdown: as for HTML, which Markdown passes through
+/// raw (a problem named `<script>…` ran in a viewer of `report.md`); the
+/// entities render as the characters they stand for.
+fn md(s: &str) -> String {
+    esc(s)
+}
+
 /// Escapes a Markdown table cell.
 fn cell(s: &str) -> String {
-    s.replace('|', "\\|")
+    md(s).replace('|', "\\|")
+}
+
+/// Escapes a Markdown image's alt text (its brackets would end it).
+fn alt(s: &str) -> String {
+    md(s).replace('[', "\\[").replace(']', "\\]")
+}
+
+/// A file name as a link target: every byte but unreserved ones
+/// percent-encoded (`usage_a b.svg` and `grasp_a?b.svg` broke their links).
+fn link(file: &str) -> String {
+    file.bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect()
 }
 
 /// The Markdown rendering.
 pub fn markdown(title: &str, blocks: &[Block]) -> String {
-    let mut out = format!("# {title}\n\n");
+    let mut out = format!("# {}\n\n", md(title));
     for b in blocks {
         match b {
             Block::Heading(level, text) => {
-                let _ = writeln!(out, "{} {text}\n", "#".repeat(*level as usize + 1));
+                let _ = writeln!(out, "{} {}\n", "#".repeat(*level as usize + 1), md(text));
             }
             Block::Paragraph(text) => {
-                let _ = writeln!(out, "{text}\n");
+                let _ = writeln!(out, "{}\n", md(text));
             }
             Block::Table(header, rows) => {
                 let _ = writeln!(
@@ -69,7 +95,13 @@ pub fn markdown(title: &str, blocks: &[Block]) -> String {
                 out.push('\n');
             }
             Block::Figure { file, caption, .. } => {
-                let _ = writeln!(out, "![{caption}]({file})\n\n*{caption}*\n");
+                let _ = writeln!(
+                    out,
+                    "![{}]({})\n\n*{}*\n",
+                    alt(caption),
+                    link(file),
+                    md(caption)
+                );
             }
         }
     }
