@@ -1343,7 +1343,9 @@ fn validate_reports_every_error_of_a_contact() {
     std::fs::write(
         &f,
         r#"{"contacts": [{"position": [0, 0], "normal": [0, 0, 0], "friction": -1, "model": "soft"},
-                         {"position": [0, 0, 0], "normal": [0, 0, 1], "friction": 0.5, "min_normal_force": -1, "max_normal_force": -2}],
+                         {"position": [0, 0, 0], "normal": [0, 0, 1], "friction": 0.5, "min_normal_force": -1, "max_normal_force": -2},
+                         {"position": [0, 0, 0], "normal": [0, 0, 1], "friction": "x"},
+                         {"position": [0, 0, 0], "normal": [0, 0, 1], "model": "soft", "friction": 0.5, "torsional_friction": null}],
             "external_wrench": {"force": [0, 0, -1]}, "friction_margin": 2, "objective": "x"}"#,
     )
     .unwrap();
@@ -1363,6 +1365,9 @@ fn validate_reports_every_error_of_a_contact() {
             "contacts[0].friction",
             "contacts[1].min_normal_force",
             "contacts[1].max_normal_force",
+            // An unreadable coefficient is named once, not also as missing.
+            "contacts[2].friction",
+            "contacts[3].torsional_friction",
             "objective",
             "friction_margin",
         ],

@@ -241,7 +241,9 @@ fn odd_file_and_problem_names_stay_text_and_links_in_the_markdown() {
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string("problems/tripod_sphere.json").unwrap())
             .unwrap();
-    v["name"] = "<script>alert(1)</script> & [x]".into();
+    v["name"] =
+        "<script>alert(1)</script> & [click](javascript:alert(2)) ![t](http://example.com/t.png) x\\]"
+            .into();
     std::fs::write(problems.join("a b?.json"), v.to_string()).unwrap();
     let out = dir.path().join("report");
     let r = bin()
@@ -258,6 +260,9 @@ fn odd_file_and_problem_names_stay_text_and_links_in_the_markdown() {
         md.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp;"),
         "{md}"
     );
+    // No link, image or code span forms from the name.
+    assert!(!md.contains("[click]") && !md.contains("![t]"), "{md}");
+    assert!(md.contains(r"\[click\](javascript:alert(2))"), "{md}");
     let decode = |s: &str| {
         let b = s.as_bytes();
         let mut out = Vec::new();

@@ -248,28 +248,31 @@ fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
     // (its error recorded) stands in as absent, and the contact as invalid.
     let mut ok = [&position, &normal].iter().all(|v| v.is_some())
         && [&friction, &gamma, &lo, &hi].iter().all(|v| v.is_some());
+    // `Some(None)`: absent; `None`: present but unreadable (its error
+    // recorded, so neither "is required" nor "does not apply" is added).
+    let refuse = |walk: &mut Walk, given: Option<Option<Real>>, path: &str, model| {
+        if let Some(Some(_)) = given {
+            walk.errors
+                .push(InputError::new(path, InputErrorKind::NotForModel { model }));
+        }
+        given == Some(None)
+    };
+    let need = |walk: &mut Walk, given: Option<Option<Real>>, path: &str, model| {
+        if given == Some(None) {
+            walk.errors.push(InputError::new(
+                path,
+                InputErrorKind::RequiredForModel { model },
+            ));
+        }
+        matches!(given, Some(Some(_)))
+    };
+    let (friction_given, gamma_given) = (friction, gamma);
     let (friction, gamma, lo, hi) = (
         friction.flatten(),
         gamma.flatten(),
         lo.flatten(),
         hi.flatten(),
     );
-    let refuse = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
-        if given.is_some() {
-            walk.errors
-                .push(InputError::new(path, InputErrorKind::NotForModel { model }));
-        }
-        given.is_none()
-    };
-    let need = |walk: &mut Walk, given: Option<Real>, path: &str, model: &'static str| {
-        if given.is_none() {
-            walk.errors.push(InputError::new(
-                path,
-                InputErrorKind::RequiredForModel { model },
-            ));
-        }
-        given.is_some()
-    };
     // The model, its missing coefficients standing in as 0 (then refused).
     let mu = friction.unwrap_or(0.0);
     let model = match model {
@@ -278,21 +281,21 @@ fn contact(walk: &mut Walk, v: &Value, path: &str) -> Option<Contact> {
             ContactModel::Point { friction: mu }
         }
         Some("frictionless") => {
-            ok &= refuse(walk, friction, &mu_path, "frictionless");
-            ok &= refuse(walk, gamma, &g_path, "frictionless");
+            ok &= refuse(walk, friction_given, &mu_path, "frictionless");
+            ok &= refuse(walk, gamma_given, &g_path, "frictionless");
             ContactModel::Frictionless
         }
         Some("soft") => {
-            ok &= need(walk, friction, &mu_path, "soft");
-            ok &= need(walk, gamma, &g_path, "soft");
+            ok &= need(walk, friction_given, &mu_path, "soft");
+            ok &= need(walk, gamma_given, &g_path, "soft");
             ContactModel::Soft {
                 friction: mu,
                 torsional_friction: gamma.unwrap_or(0.0),
             }
         }
         Some(_) => {
-            ok &= refuse(walk, gamma, &g_path, "point");
-            ok &= need(walk, friction, &mu_path, "point");
+            ok &= refuse(walk, gamma_given, &g_path, "point");
+            ok &= need(walk, friction_given, &mu_path, "point");
             ContactModel::Point { friction: mu }
         }
     };

@@ -29,20 +29,24 @@ fn esc(s: &str) -> String {
 }
 
 /// Escapes text for Markdown: as for HTML, which Markdown passes through
-/// raw (a problem named `<script>…` ran in a viewer of `report.md`); the
-/// entities render as the characters they stand for.
+/// raw (a problem named `<script>…` ran in a viewer of `report.md`), and
+/// the backslash, brackets and backquote, so that no link, image or code
+/// span can form (a name `[x](javascript:…)` made a live link). Both
+/// render as the characters they stand for.
 fn md(s: &str) -> String {
-    esc(s)
+    let mut out = String::with_capacity(s.len());
+    for c in esc(s).chars() {
+        if matches!(c, '\\' | '[' | ']' | '`') {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// Escapes a Markdown table cell.
 fn cell(s: &str) -> String {
     md(s).replace('|', "\\|")
-}
-
-/// Escapes a Markdown image's alt text (its brackets would end it).
-fn alt(s: &str) -> String {
-    md(s).replace('[', "\\[").replace(']', "\\]")
 }
 
 /// A file name as a link target: every byte but unreserved ones
@@ -98,7 +102,7 @@ pub fn markdown(title: &str, blocks: &[Block]) -> String {
                 let _ = writeln!(
                     out,
                     "![{}]({})\n\n*{}*\n",
-                    alt(caption),
+                    md(caption),
                     link(file),
                     md(caption)
                 );
