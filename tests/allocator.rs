@@ -58,15 +58,15 @@ fn random_grasps_pass_the_independent_check() {
     assert!(counts[0] > 400 && counts[1] > 200, "{counts:?}");
 }
 
-/// Soft fingers whose torsional coefficient reaches past the contacts'
-/// spread make the problem's length scale depend on the load (it is
-/// `min(γ, lever)` beyond the spread), while the screw path's map is built
-/// once, without a load. The map and the load must share one frame: when
-/// they did not, the screw path reported "optimal" forces up to 60 % above
-/// the optimum (the polish restored equilibrium and hid it), with lower
-/// bounds under `min_max_normal` and `min_force_norm`.
+/// Soft fingers whose torsional coefficient reaches up to the contacts'
+/// spread, under loads whose torque asks for torsion (levers 1 to 1000
+/// times the spread), with lower bounds: both paths agree. Past the spread
+/// the screw path's map is dominated by its torsion columns (answers came
+/// 5e-7 to 1e-5 high, and before the map and the load shared one frame up
+/// to 60 % high with wrong statuses): it falls back, saying why.
 #[test]
-fn three_contact_paths_agree_when_torsion_reaches_past_the_spread() {
+fn three_contact_paths_agree_as_torsion_reaches_the_spread() {
+    use screwgrasp::allocate::{AllocateError, Fallback};
     let mut compared = 0;
     let mut seed = 50_000;
     while compared < 600 {
@@ -80,8 +80,15 @@ fn three_contact_paths_agree_when_torsion_reaches_past_the_spread() {
             ..RandomSpec::default()
         };
         let p = random_problem(&spec, seed).unwrap();
-        // γ from 2 to 2000 times the drawn one: 0.04 to 400 times the size.
-        let reach = [10.0, 100.0, 1000.0][(seed % 3) as usize] * (1.0 + (seed % 7) as Real / 7.0);
+        let spread = p.grasp.spread();
+        // γ from 0.2 to just under 1 times the spread, and for one grasp in
+        // five past it (1.5 to 1000 times).
+        let past = seed % 5 == 0;
+        let reach = if past {
+            1.5 * [1.0, 10.0, 700.0][(seed % 3) as usize]
+        } else {
+            0.2 + 0.79 * ((seed % 11) as Real / 10.0)
+        };
         let contacts: Vec<Contact> = p
             .grasp
             .contacts()
@@ -92,37 +99,58 @@ fn three_contact_paths_agree_when_torsion_reaches_past_the_spread() {
                     torsional_friction, ..
                 } = &mut c.model
                 {
-                    *torsional_friction *= reach;
+                    *torsional_friction = reach * spread;
                 }
                 c
             })
             .collect();
         let grasp = Grasp::new(contacts).unwrap();
+        let lever = spread * [1.0, 10.0, 100.0, 1000.0][(seed % 4) as usize];
+        let f = p.external.force;
+        let external = Wrench::new(f, p.external.torque.normalize() * f.norm() * lever);
         let task = Task::new(objective).with_friction_margin(if seed % 4 == 0 { 0.2 } else { 0.0 });
         let settings = Settings::default();
-        let Ok(screw) = allocate(
+        let screw = allocate(
             &grasp,
-            &p.external,
+            &external,
             &task,
             &settings.with_path(PathChoice::Screw),
-        ) else {
-            continue;
-        };
+        );
         let general = allocate(
             &grasp,
-            &p.external,
+            &external,
             &task,
             &settings.with_path(PathChoice::General),
         )
         .unwrap();
+        if past {
+            assert!(
+                matches!(
+                    screw,
+                    Err(AllocateError::ScrewPathUnavailable(
+                        Fallback::TorsionBeyondSpread { .. }
+                    ))
+                ),
+                "seed {seed}: {screw:?}"
+            );
+            let auto = allocate(&grasp, &external, &task, &settings).unwrap();
+            assert_eq!(
+                auto.solver.path.fallback().map(|f| f.code()),
+                Some("torsion_beyond_spread")
+            );
+            continue;
+        }
+        let Ok(screw) = screw else {
+            continue;
+        };
         assert_eq!(screw.status.name(), general.status.name(), "seed {seed}");
         if let (Some(s), Some(g)) = (screw.objective_value(), general.objective_value()) {
             let rel = (s - g).abs() / g.abs().max(1e-300);
             assert!(
                 rel <= 1e-7,
-                "seed {seed} {objective}, γ × {reach}: screw {s} general {g} ({rel:e})"
+                "seed {seed} {objective}, γ {reach} spreads, lever {lever}: screw {s} general {g} ({rel:e})"
             );
-            assert_verified(&grasp, &p.external, &task, &screw, TOL, "screw path");
+            assert_verified(&grasp, &external, &task, &screw, TOL, "screw path");
         }
         compared += 1;
     }

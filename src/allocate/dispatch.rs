@@ -58,8 +58,7 @@ pub(crate) fn validate(
 /// the general path, with the reason a three-contact grasp fell back.
 pub(crate) fn plan(grasp: &Grasp, task: &Task, settings: &Settings) -> Result<Plan, AllocateError> {
     let screw = || {
-        let scaling = Scaling::of(grasp, &Wrench::ZERO);
-        ScrewLayout::new(grasp, task.friction_margin, &scaling).map(|layout| Plan {
+        ScrewLayout::new(grasp, task.friction_margin).map(|layout| Plan {
             choice: Choice::Screw(Box::new(layout)),
             path: Path::Screw,
         })

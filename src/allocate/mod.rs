@@ -70,7 +70,7 @@ pub use dispatch::allocate;
 pub use family::{Disturbance, MAX_DISTURBANCE_WRENCHES, WorstCase, worst_case};
 pub use rank::{Candidate, Ranked, Ranking, Standing, rank};
 pub use reusable::ReusableAllocator;
-pub use screw::layout::SCREW_MIN_CONDITIONING;
+pub use screw::layout::{MAX_TORSION_REACH, SCREW_MIN_CONDITIONING};
 pub use settings::{EngineChoice, Objective, PathChoice, Settings, Task};
 pub use solution::{
     AgentForces, AgentMotion, AllocateError, Allocation, Certificate, ContactForce, Engine,

@@ -221,6 +221,16 @@ pub enum Fallback {
         /// [`crate::closed_form::FrictionBasis::conditioning`].
         conditioning: Real,
     },
+    /// A soft finger's torsional coefficient `γ'` reaches past the
+
+    /// the map's torsion columns grow like `γ' / spread`, too large for an
+    /// accurate answer.
+    TorsionBeyondSpread {
+        /// Which contact (0-based).
+        contact: usize,
+        /// Its `γ'` over the spread.
+        reach: Real,
+    },
     /// The screw path ran into solver trouble; the general path took over.
     ScrewPathFailed,
 }
@@ -240,6 +250,10 @@ impl fmt::Display for Fallback {
                 f,
                 "the section 5 basis is ill-conditioned (conditioning {conditioning:.1e})"
             ),
+            Fallback::TorsionBeyondSpread { contact, reach } => write!(
+                f,
+                "contact {contact}'s torsional coefficient is {reach:.1e} times the contacts' spread"
+            ),
             Fallback::ScrewPathFailed => f.write_str("the screw path ran into solver trouble"),
         }
     }
@@ -253,6 +267,7 @@ impl Fallback {
             Fallback::NoFrictionAtContact { .. } => "no_friction",
             Fallback::SingularBasis(e) => e.code(),
             Fallback::IllConditioned { .. } => "ill_conditioned",
+            Fallback::TorsionBeyondSpread { .. } => "torsion_beyond_spread",
             Fallback::ScrewPathFailed => "screw_path_failed",
         }
     }

@@ -29,6 +29,15 @@ use crate::spatial::Wrench;
 /// better conditioned.
 pub const SCREW_MIN_CONDITIONING: Real = 1e-3;
 
+/// A soft finger's `γ'` may reach at most this multiple of the contacts'
+/// spread for the screw path to be used. Beyond it the torsion columns of
+/// the map (`γ' / spread` per unit of torsion) dominate: with `γ'` 1 to 1e4
+/// times the spread and loads whose torque asks for torsion, both engines'
+/// answers came 5e-7 to 1e-5 above the general path's (an independent
+/// reviewer's sweep); up to it the two paths agree to 1e-7 (tested). Soft
+/// fingertips have `γ` of millimetres on grasps of centimetres.
+pub const MAX_TORSION_REACH: Real = 1.0;
+
 /// The screw path's load-independent data for one grasp and margin.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct ScrewLayout {
@@ -51,17 +60,28 @@ pub(crate) struct ScrewLayout {
 
 impl ScrewLayout {
     /// The layout for `grasp` with friction limits under `friction_margin`,
-    /// or why the screw path does not apply. `scaling` gives the frame
-    /// (its force scale plays no part).
-    pub(crate) fn new(
-        grasp: &Grasp,
-        friction_margin: Real,
-        scaling: &Scaling,
-    ) -> Result<ScrewLayout, Fallback> {
+    /// or why the screw path does not apply. Its frame is the contacts'
+    /// own: their centroid, and their spread as the unit of length (a
+    /// problem's length scale grows with a soft finger's `γ`, which left
+    /// the contacts 1e-3 apart in the basis's frame and its optima 1e-5
+    /// above the general path's).
+    pub(crate) fn new(grasp: &Grasp, friction_margin: Real) -> Result<ScrewLayout, Fallback> {
         let &[c0, c1, c2] = grasp.contacts() else {
             return Err(Fallback::ContactCount { count: grasp.len() });
         };
         let contacts = [c0, c1, c2];
+        let spread = grasp.spread();
+        for (i, c) in contacts.iter().enumerate() {
+            let reach = c.model.limits(friction_margin).1 / spread;
+            if reach > MAX_TORSION_REACH {
+                return Err(Fallback::TorsionBeyondSpread { contact: i, reach });
+            }
+        }
+        let scaling = &Scaling {
+            center: grasp.centroid(),
+            length: if spread > 0.0 { spread } else { 1.0 },
+            force: 1.0,
+        };
         let kinds = contacts.map(|c| Kind::of(&c.model, friction_margin));
         if let Some(i) = kinds.iter().position(|k| !k.has_friction()) {
             return Err(Fallback::NoFrictionAtContact { contact: i });
