@@ -124,6 +124,9 @@ impl JointModel {
     /// format does (`contact_jacobian`, `max_joint_torque[j]`, ...).
     fn validate(&self, k: usize) -> Result<(), InputError> {
         let (rows, m) = self.jacobian.shape();
+        if rows == 0 {
+            return Err(InputError::new("contact_jacobian", InputErrorKind::Empty));
+        }
         if m == 0 {
             return Err(InputError::new(
                 "contact_jacobian",

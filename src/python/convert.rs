@@ -146,6 +146,10 @@ pub(crate) fn count(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<usize> {
             usize::try_from(n).map_err(|_| error(InputErrorKind::Negative { value: n as Real }))
         }
         Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            // 2**63 to 2**64 - 1 fit a count (the callers judge its range).
+            if let Ok(n) = obj.extract::<u64>() {
+                return usize::try_from(n).map_err(|_| error(InputErrorKind::IntegerTooLarge));
+            }
             if obj.lt(0)? {
                 let value = obj.extract::<Real>().unwrap_or(Real::NEG_INFINITY);
                 Err(error(InputErrorKind::Negative { value }))

@@ -317,7 +317,12 @@ def test_counts_of_every_type_get_input_errors_naming_the_field():
         (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=2**64), ("threads", "IntegerTooLarge")),
         (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=0), ("threads", "OutOfRange")),
         (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=2.0), ("threads", "WrongType")),
-        (lambda: sg.analyze(problem, linf_points=2**63), ("linf_points", "IntegerTooLarge")),
+        (lambda: sg.analyze(problem, linf_points=2**64), ("linf_points", "IntegerTooLarge")),
+        (lambda: sg.allocate_batch(pos, nor, 0.5, W, threads=2**63), ("threads", "OutOfRange")),
+        (
+            lambda: sg.Grasp(grasp.contacts, [sg.Agent("a", [0], contact_jacobian=np.zeros((0, 2)))]),
+            ("agents[0].contact_jacobian", "Empty"),
+        ),
         (lambda: sg.analyze(problem, cone_edges=True), ("cone_edges", "WrongType")),
         (lambda: sg.quality_metrics(grasp, W, linf_points=-(2**70)), ("linf_points", "Negative")),
         (lambda: sg.Agent("a", [2**64]), ("contacts[0]", "IntegerTooLarge")),

@@ -75,7 +75,12 @@ def test_empty_batches_and_null_texts():
     assert len(out["status"]) == 0 and out["forces"].shape[0] == 0
     out = sgray.solve_array_batch({"positions": [], "normals": [], "friction": [], "wrench": []})
     assert len(out["status"]) == 0
+    mixed = {"positions": np.zeros((0, 3, 3)), "normals": [], "friction": np.array([], dtype=object), "wrench": np.zeros((0, 6))}
+    assert len(sgray.solve_array_batch(mixed)["status"]) == 0
     empty = sgray.solve_json_batch(pa.table({"text": pa.array([], pa.string())}))
     assert empty.schema.field("solution").type == pa.string() and empty.num_rows == 0
     line = json.loads(sgray.solve_json_batch(pa.table({"text": pa.array([None], pa.string())})).column("solution")[0].as_py())
     assert line["status"] == "invalid_input"
+    # A null line number is the row's own.
+    lines = sgray.solve_json_batch(pa.table({"text": pa.array(["{}", "{}"]), "line": pa.array([7, None], pa.int64())}))
+    assert [json.loads(s.as_py())["line"] for s in lines.column("solution")] == [7, 2]

@@ -52,7 +52,8 @@ def solve_json_batch(batch: Any, threads: Optional[int] = 1) -> Any:
     out = solve_lines(
         texts,
         files=None if files is None else [str(f) for f in files],
-        lines=None if lines is None else [int(x) for x in lines],
+        # A null line number is the row's own (as with no column at all).
+        lines=None if lines is None else [i + 1 if x is None else int(x) for i, x in enumerate(lines)],
         threads=threads,
     )
     if hasattr(batch, "column_names"):
@@ -73,13 +74,13 @@ def solve_array_batch(
     6)``) to the columns of :func:`screwgrasp.allocate_batch` (``status``
     as strings). ``options`` go to it (``model``, ``objective``, ...)."""
 
+    # An empty block: no grasps (of no contacts, whatever its columns' shapes).
+    empty = len(batch["positions"]) == 0
+
     def stack(name: str, tail: tuple[int, ...]) -> np.ndarray:
-        column = batch[name]
-        if len(column) == 0:
-            # An empty block: no grasps, of however many contacts.
-            empty = np.asarray(column, dtype=np.float64)
-            return empty if empty.ndim == len(tail) + 1 else np.zeros((0, *tail))
-        return np.stack([np.asarray(x, dtype=np.float64) for x in column])
+        if empty:
+            return np.zeros((0, *tail))
+        return np.stack([np.asarray(x, dtype=np.float64) for x in batch[name]])
 
     out = allocate_batch(
         stack("positions", (0, 3)),
