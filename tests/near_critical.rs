@@ -29,7 +29,7 @@ fn load(name: &str) -> Problem {
 /// `(file, an independent feasible point's objective)`. The last is no
 /// bound but the reference's own optimum at clarabel's 1e-12 (1e-9 is
 /// allowed above it).
-const SUBOPTIMAL_BEFORE: [(&str, Real); 7] = [
+const SUBOPTIMAL_BEFORE: [(&str, Real); 8] = [
     ("soft_min_force_norm_a", 822_620_848.8),
     ("soft_min_force_norm_b", 1_867.680_063),
     ("min_force_norm_c", 7_845_110.68),
@@ -40,6 +40,10 @@ const SUBOPTIMAL_BEFORE: [(&str, Real); 7] = [
         "two_soft_fingers_1pct",
         1_010_873.056_060_345 * (1.0 + 1e-9),
     ),
+    // Not near critical: low friction. The reviewer's point, feasible with
+    // friction tightened by 1e-6, lies 6e-7 below the 2 371 816.48 that
+    // the polished answer had (the engines' own answers: 2 371 810.207).
+    ("low_friction_polish_cost", 2_371_815.0),
 ];
 
 #[test]

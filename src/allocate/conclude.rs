@@ -3,7 +3,9 @@
 //! certificate.
 
 use super::polish::polish;
-use super::refine::{AMPLIFIED, Scaled, refine, refined_verified, worth_refining};
+use super::refine::{
+    AMPLIFIED, Scaled, raw_fraction, refine, refined_verified, verified_within, worth_refining,
+};
 use super::settings::{Objective, Task};
 use super::solution::{AgentMotion, Certificate, ContactForce, Optimum, SolverTrouble, Status};
 use super::verify::{
@@ -131,6 +133,17 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
                 if value <= before && top <= AMPLIFIED * ctx.scaling.force {
                     break;
                 }
+            }
+        }
+        // The engine's own answer as it came, where neither the polish nor
+        // a refinement did as well and it holds well inside the check
+        // (raw_fraction): on an ill-conditioned grasp (μ 5e-5, forces 1e3
+        // times the load) the polish cost 2.6e-6 of the objective that
+        // either engine's own answer had, in balance to 1.3e-12.
+        if before < objective_value(objective, &forces) {
+            let (f, c) = check(&locals);
+            if verified_within(&c, raw_fraction(top / ctx.scaling.force)) {
+                (forces, verified) = (f, c);
             }
         }
     }

@@ -64,12 +64,33 @@ const MAX_STEPS: usize = 30;
 /// forgives, so the refinement must not spend the check's tolerance.
 const PROOF: Real = 1e-3;
 
+/// An engine's unpolished answer is kept with at most this fraction of the
+/// check's tolerances, and with less as its forces grow past the load
+/// ([`raw_fraction`]).
+const TRUSTED: Real = 1e-2;
+
+/// The fraction of the check's tolerances an engine's unpolished answer is
+/// kept with, for forces `amplification` times the load's force scale: a
+/// violation moves the objective by up to the amplification times it, so
+/// `10 / amplification` (1e-8 of the objective at most), from [`PROOF`] to
+/// [`TRUSTED`]. Its own rounding (balance to 1.3e-12 with forces 1e3
+/// times the load) is then no bar.
+pub(crate) fn raw_fraction(amplification: Real) -> Real {
+    (10.0 / amplification).clamp(PROOF, TRUSTED)
+}
+
+/// Whether a point's check passes with `fraction` of each tolerance
+/// ([`PROOF`] for a refined point, [`TRUSTED`] where it applies).
+pub(crate) fn verified_within(check: &ForceCheck, fraction: Real) -> bool {
+    check.equilibrium <= fraction * EQUILIBRIUM_TOL
+        && check.cone <= fraction * CONE_TOL
+        && check.agents <= fraction * CONE_TOL
+}
+
 /// Whether a refined point's check is clean enough to keep it (see
 /// [`PROOF`]).
 pub(crate) fn refined_verified(check: &ForceCheck) -> bool {
-    check.equilibrium <= PROOF * EQUILIBRIUM_TOL
-        && check.cone <= PROOF * CONE_TOL
-        && check.agents <= PROOF * CONE_TOL
+    verified_within(check, PROOF)
 }
 
 /// Refinement also runs when the largest normal force exceeds this many
