@@ -69,6 +69,43 @@ fn optima_near_critical_friction_are_as_low_as_an_independent_feasible_point() {
     }
 }
 
+/// Every contact of an optimal answer reads cleanly, wherever the answer
+/// came from (polished, refined, or an engine's own, kept as it came):
+/// no negative normal force, no friction beyond its cone relative to the
+/// contact's own normal force, however small that is.
+#[test]
+fn every_contact_reads_cleanly() {
+    let mut names: Vec<&str> = SUBOPTIMAL_BEFORE.iter().map(|(n, _)| *n).collect();
+    names.push("idle_finger_low_friction");
+    for name in names {
+        let p = load(name);
+        for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
+            let settings = Settings::default().with_engine(engine);
+            let a = allocate(&p.grasp, &p.external, &p.task, &settings)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let Status::Optimal(opt) = &a.status else {
+                continue;
+            };
+            for (i, (c, x)) in p.grasp.contacts().iter().zip(&opt.contacts).enumerate() {
+                assert!(
+                    x.normal_force >= 0.0,
+                    "{name} {engine:?} contact {i}: {x:?}"
+                );
+                let usage = c.model.friction_usage(
+                    x.normal_force,
+                    x.tangential_force.norm(),
+                    x.torsion,
+                    p.task.friction_margin,
+                );
+                assert!(
+                    usage.is_some_and(|u| u <= 1.0 + 1e-9),
+                    "{name} {engine:?} contact {i}: usage {usage:?} of {x:?}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn forces_beyond_any_rounding_of_the_load_are_not_called_balanced() {
     for name in [

@@ -2,7 +2,7 @@
 //! polish and the independent check of an optimum, and the check of a
 //! certificate.
 
-use super::polish::polish;
+use super::polish::{polish, settle};
 use super::refine::{
     AMPLIFIED, Scaled, raw_fraction, refine, refined_verified, verified_within, worth_refining,
 };
@@ -141,8 +141,12 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
         // times the load) the polish cost 2.6e-6 of the objective that
         // either engine's own answer had, in balance to 1.3e-12.
         if before < objective_value(objective, &forces) {
-            let (f, c) = check(&locals);
-            if verified_within(&c, raw_fraction(top / ctx.scaling.force)) {
+            let mut raw = locals.clone();
+            settle(&ctx.contacts, &mut raw);
+            let (f, c) = check(&raw);
+            if verified_within(&c, raw_fraction(top / ctx.scaling.force))
+                && objective_value(objective, &f) < objective_value(objective, &forces)
+            {
                 (forces, verified) = (f, c);
             }
         }

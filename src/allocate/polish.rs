@@ -58,6 +58,28 @@ fn project(c: &ScaledContact, mask: &Local, v: &mut Local) {
     }
 }
 
+/// An engine's answer kept as it came, made to read cleanly at each
+/// contact: a normal force at or below zero (an idle finger's -2e-13 N)
+/// becomes no force at all, and friction beyond its cone (by rounding, but
+/// many times the contact's own tiny normal force) is scaled onto it. The
+/// bounds are left alone (the check judges them against the force scale),
+/// and so is the equilibrium: the moves are below the engine's residual.
+pub(crate) fn settle(contacts: &[ScaledContact], x: &mut [Local]) {
+    for (c, v) in contacts.iter().zip(x.iter_mut()) {
+        if v[0] <= 0.0 && c.lo == 0.0 {
+            *v = Local::zeros();
+            continue;
+        }
+        let d = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
+        if d > v[0] {
+            let k = if d > 0.0 { v[0].max(0.0) / d } else { 0.0 };
+            for i in 1..4 {
+                v[i] *= k;
+            }
+        }
+    }
+}
+
 /// The projector onto the directions `v` may move in (see the module
 /// docs), within the coordinates of `mask`.
 fn mobility(c: &ScaledContact, mask: &Local, v: &Local, eta: Real) -> M4 {
