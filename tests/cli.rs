@@ -38,6 +38,24 @@ fn run(args: &[&str]) -> Run {
     }
 }
 
+/// `report --repeat 1` on the problems of `dir` (into `dir/report`): its
+/// `report.md`.
+fn report_md(dir: &Path) -> String {
+    let out = dir.join("report");
+    let (problems, out) = (dir.display().to_string(), out.display().to_string());
+    let r = run(&[
+        "report",
+        "--problems",
+        &problems,
+        "--out",
+        &out,
+        "--repeat",
+        "1",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    std::fs::read_to_string(Path::new(&out).join("report.md")).unwrap()
+}
+
 /// The bundled tripod as JSON, for tests that write variants of it.
 fn bundled_tripod() -> serde_json::Value {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tripod_sphere.json");
@@ -1200,19 +1218,7 @@ fn the_analytic_comparison_reads_right_for_every_load() {
         "{}",
         r.stdout
     );
-    let out = dir.path().join("report");
-    let (problems, out) = (dir.path().display().to_string(), out.display().to_string());
-    let r = run(&[
-        "report",
-        "--problems",
-        &problems,
-        "--out",
-        &out,
-        "--repeat",
-        "1",
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let md = std::fs::read_to_string(Path::new(&out).join("report.md")).unwrap();
+    let md = report_md(dir.path());
     assert!(!md.contains("NaN"), "{md}");
     let row = |name: &str| {
         md.lines()
@@ -1431,19 +1437,7 @@ fn bench_and_report_answer_what_solve_answers_for_a_disturbance() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     let line: serde_json::Value = serde_json::from_str(r.stdout.trim()).unwrap();
     assert_eq!(line["status"], "infeasible", "{}", r.stdout);
-    let out = dir.path().join("report");
-    let (problems, out) = (dir.path().display().to_string(), out.display().to_string());
-    let r = run(&[
-        "report",
-        "--problems",
-        &problems,
-        "--out",
-        &out,
-        "--repeat",
-        "1",
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let md = std::fs::read_to_string(Path::new(&out).join("report.md")).unwrap();
+    let md = report_md(dir.path());
     let row = md
         .lines()
         .find(|l| l.starts_with("| heavier"))

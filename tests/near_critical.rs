@@ -18,12 +18,22 @@
 mod common;
 
 use common::assert_verified;
-use screwgrasp::allocate::{EngineChoice, Settings, Status, allocate};
+use screwgrasp::allocate::{Allocation, EngineChoice, Settings, Status, allocate};
 use screwgrasp::{Problem, Real};
 
 fn load(name: &str) -> Problem {
     let path = format!("tests/near_critical/{name}.json");
     Problem::from_file(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The file's allocations with the default engine and with clarabel.
+fn both_engines(name: &str, p: &Problem) -> [(EngineChoice, Allocation); 2] {
+    [EngineChoice::Auto, EngineChoice::Clarabel].map(|engine| {
+        let settings = Settings::default().with_engine(engine);
+        let a = allocate(&p.grasp, &p.external, &p.task, &settings)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        (engine, a)
+    })
 }
 
 /// `(file, an independent feasible point's objective)`. The last is no
@@ -50,10 +60,7 @@ const SUBOPTIMAL_BEFORE: [(&str, Real); 8] = [
 fn optima_near_critical_friction_are_as_low_as_an_independent_feasible_point() {
     for (name, bound) in SUBOPTIMAL_BEFORE {
         let p = load(name);
-        for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
-            let settings = Settings::default().with_engine(engine);
-            let a = allocate(&p.grasp, &p.external, &p.task, &settings)
-                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        for (engine, a) in both_engines(name, &p) {
             let Status::Optimal(opt) = &a.status else {
                 panic!("{name}: {:?}", a.status);
             };
@@ -79,10 +86,7 @@ fn every_contact_reads_cleanly() {
     names.push("idle_finger_low_friction");
     for name in names {
         let p = load(name);
-        for engine in [EngineChoice::Auto, EngineChoice::Clarabel] {
-            let settings = Settings::default().with_engine(engine);
-            let a = allocate(&p.grasp, &p.external, &p.task, &settings)
-                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        for (engine, a) in both_engines(name, &p) {
             let Status::Optimal(opt) = &a.status else {
                 continue;
             };

@@ -16,6 +16,21 @@ fn bin() -> Command {
     c
 }
 
+/// `report --repeat N` from `problems` into `out`: it succeeds, writes
+/// files and nothing on stdout; its `report.md`.
+fn report(problems: &Path, out: &Path, repeat: &str) -> String {
+    let r = bin()
+        .args(["report", "--repeat", repeat, "--problems"])
+        .arg(problems)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(r.stdout.is_empty(), "report writes files, not stdout");
+    std::fs::read_to_string(out.join("report.md")).unwrap()
+}
+
 /// Chromium's console output (lines logged as `CONSOLE`) for a page, and a
 /// screenshot of it; `None` when no Chromium is installed.
 fn render(page: &Path, screenshot: &Path) -> Option<Vec<String>> {
@@ -96,16 +111,7 @@ fn report_writes_a_self_contained_page_with_the_solved_numbers() {
         .unwrap();
     }
     let out = dir.path().join("report");
-    let r = bin()
-        .args(["report", "--repeat", "2", "--problems"])
-        .arg(&problems)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(r.stdout.is_empty(), "report writes files, not stdout");
-    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let md = report(&problems, &out, "2");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
 
     // Every figure the Markdown links exists, and is inline in the HTML.
@@ -246,15 +252,7 @@ fn odd_file_and_problem_names_stay_text_and_links_in_the_markdown() {
             .into();
     std::fs::write(problems.join("a b?.json"), v.to_string()).unwrap();
     let out = dir.path().join("report");
-    let r = bin()
-        .args(["report", "--repeat", "1", "--problems"])
-        .arg(&problems)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let md = report(&problems, &out, "1");
     assert!(!md.contains("<script"), "{md}");
     assert!(
         md.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp;"),

@@ -244,13 +244,31 @@ pub(crate) fn contacts_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
 /// input error naming `field` (PyO3's and numpy's own conversions raised
 /// `TypeError` or a plain `ValueError`).
 pub(crate) fn matrix(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Vec<Real>>> {
+    float_lists(
+        obj,
+        field,
+        2,
+        "a 2-D array of numbers (rows of equal length)",
+        "ragged rows or something that is not numbers",
+    )?
+    .extract()
+}
+
+/// `obj` through `numpy.asarray(obj, dtype="float64")`, as the nested lists of
+/// `ndim` levels, or an input error naming `field` that it is not
+/// `expected` (found: `unreadable` where numpy cannot read it, else an
+/// array of another dimension).
+fn float_lists<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+    ndim: usize,
+    expected: &'static str,
+    unreadable: &'static str,
+) -> PyResult<Bound<'py, PyAny>> {
     let wrong = |found: &'static str| {
         input_error(&InputError::new(
             field,
-            InputErrorKind::WrongType {
-                expected: "a 2-D array of numbers (rows of equal length)",
-                found,
-            },
+            InputErrorKind::WrongType { expected, found },
         ))
     };
     let py = obj.py();
@@ -260,13 +278,13 @@ pub(crate) fn matrix(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Vec<Re
         .import("numpy")?
         .call_method("asarray", (obj,), Some(&kwargs))
     else {
-        return Err(wrong("ragged rows or something that is not numbers"));
+        return Err(wrong(unreadable));
     };
-    let ndim: usize = array.getattr("ndim")?.extract()?;
-    if ndim != 2 {
+    let found: usize = array.getattr("ndim")?.extract()?;
+    if found != ndim {
         return Err(wrong("an array of another dimension"));
     }
-    array.call_method0("tolist")?.extract()
+    array.call_method0("tolist")
 }
 
 /// Settings from a path, an engine (names as on the command line) and an
@@ -443,29 +461,14 @@ pub(crate) fn floats(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Real>>
     if let Ok(v) = obj.extract::<Vec<Real>>() {
         return Ok(v);
     }
-    let wrong = |found: &'static str| {
-        input_error(&InputError::new(
-            field,
-            InputErrorKind::WrongType {
-                expected: "a flat list of numbers",
-                found,
-            },
-        ))
-    };
-    let py = obj.py();
-    let kwargs = pyo3::types::PyDict::new(py);
-    kwargs.set_item("dtype", "float64")?;
-    let Ok(array) = py
-        .import("numpy")?
-        .call_method("asarray", (obj,), Some(&kwargs))
-    else {
-        return Err(wrong("something that is not numbers"));
-    };
-    let ndim: usize = array.getattr("ndim")?.extract()?;
-    if ndim != 1 {
-        return Err(wrong("an array of another shape"));
-    }
-    array.call_method0("tolist")?.extract()
+    float_lists(
+        obj,
+        field,
+        1,
+        "a flat list of numbers",
+        "something that is not numbers",
+    )?
+    .extract()
 }
 
 /// `position` for `from_py_with`.

@@ -24,9 +24,9 @@ use crate::spatial::Wrench;
 /// The §5 basis must be at least this far from singular
 /// ([`FrictionBasis::conditioning`]) for the screw path to be used. The
 /// map's coefficients grow like its inverse; at 1e-3 the tangential forces
-/// still carry errors near 1e-13 of the load, and both paths agree to
-/// better than 1e-9 (tested); below it the general path is as fast and
-/// better conditioned.
+/// still carry errors near 1e-13 of the load, and both paths' optima agree
+/// to 1e-7 (`tests/allocator.rs`; 2e-6 for `min_force_norm`, as clarabel
+/// pins it); below it the general path is as fast and better conditioned.
 pub const SCREW_MIN_CONDITIONING: Real = 1e-3;
 
 /// A soft finger's `γ'` may reach at most this multiple of the contacts'
