@@ -271,6 +271,9 @@ fn float_lists<'py>(
             InputErrorKind::WrongType { expected, found },
         ))
     };
+    if holds_bool(obj, ndim) {
+        return Err(wrong("a bool among the numbers"));
+    }
     let py = obj.py();
     let kwargs = pyo3::types::PyDict::new(py);
     kwargs.set_item("dtype", "float64")?;
@@ -459,7 +462,9 @@ fn number(x: Real, path: &str) -> PyResult<serde_json::Value> {
 /// `field` (PyO3's own extraction raised `TypeError` for a `(1, 6)` array).
 pub(crate) fn floats(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Real>> {
     if let Ok(v) = obj.extract::<Vec<Real>>() {
-        return Ok(v);
+        if !holds_bool(obj, 1) {
+            return Ok(v);
+        }
     }
     float_lists(
         obj,
@@ -487,12 +492,49 @@ pub(crate) fn wrench_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
     floats(obj, "external_wrench")
 }
 
+/// Whether `x` is a bool, Python's or numpy's (`np.True_`, or an array of
+/// them): numeric conversions take `True` for 1.0, which is never what a
+/// caller who passed it meant.
+fn is_bool(x: &Bound<'_, PyAny>) -> bool {
+    use pyo3::types::{PyBool, PyFloat, PyInt};
+    if x.is_exact_instance_of::<PyFloat>() || x.is_exact_instance_of::<PyInt>() {
+        return false;
+    }
+    x.is_instance_of::<PyBool>() || dtype_kind(x).is_some_and(|k| k == "b")
+}
+
+/// numpy's one-letter dtype kind of `x` (`"f"`, `"b"`, `"O"`), if it has one.
+fn dtype_kind(x: &Bound<'_, PyAny>) -> Option<String> {
+    x.getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        .ok()
+}
+
+/// Whether `obj`, a number or up to `depth` levels of lists, tuples or
+/// numpy arrays, holds a bool anywhere (`[1, True, 0]` reads as numbers in
+/// PyO3 and in `numpy.asarray`; a bool array is one as a whole).
+fn holds_bool(obj: &Bound<'_, PyAny>, depth: usize) -> bool {
+    use pyo3::types::{PyList, PyTuple};
+    if is_bool(obj) {
+        return true;
+    }
+    let sequence = obj.is_instance_of::<PyList>()
+        || obj.is_instance_of::<PyTuple>()
+        || dtype_kind(obj).is_some_and(|k| k == "O");
+    depth > 0
+        && sequence
+        && obj
+            .try_iter()
+            .is_ok_and(|items| items.flatten().any(|item| holds_bool(&item, depth - 1)))
+}
+
 /// A real number from Python: a float, an int or a numpy scalar. A bool,
 /// a string or another type is an input error naming `field`, where PyO3's
 /// own conversion raised `TypeError` (and took `True` for 1). Its range is
 /// judged where the value is used.
 fn real(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Real> {
-    use pyo3::types::{PyBool, PyString};
+    use pyo3::types::PyString;
     let wrong = |found| {
         input_error(&InputError::new(
             field,
@@ -506,13 +548,7 @@ fn real(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Real> {
     if obj.is_exact_instance_of::<pyo3::types::PyFloat>() {
         return obj.extract::<Real>();
     }
-    // numpy's bools (`np.True_`) are not Python's, and read as 1.0.
-    let numpy_bool = obj
-        .getattr("dtype")
-        .and_then(|d| d.getattr("kind"))
-        .and_then(|k| k.extract::<String>())
-        .is_ok_and(|k| k == "b");
-    if obj.is_instance_of::<PyBool>() || numpy_bool {
+    if is_bool(obj) {
         return Err(wrong("a bool"));
     }
     if obj.is_instance_of::<PyString>() {

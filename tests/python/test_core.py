@@ -450,6 +450,21 @@ def test_numbers_of_the_wrong_type_are_input_errors_naming_the_field():
         (lambda: sg.worst_case(grasp, W, force_half_widths="abc"), ("disturbance.force_half_widths", "WrongType")),
         (lambda: sg.worst_case(grasp, W, torque_half_widths=[[1], [2]]), ("disturbance.torque_half_widths", "WrongType")),
         (lambda: sg.quality_metrics(grasp, "abc"), ("external_wrench", "WrongType")),
+        # A bool inside a list or array is not a number either (PyO3 and
+        # numpy.asarray read [0, True, 0] as [0, 1, 0]).
+        (lambda: sg.Contact.point([0, True, 0], [1, 0, 0], 0.5), ("position", "WrongType")),
+        (lambda: sg.Contact.point(p, (np.True_, 0, 0), 0.5), ("normal", "WrongType")),
+        (lambda: sg.Contact.point(p, np.array([1, 0, 0], dtype=object) == 1, 0.5), ("normal", "WrongType")),
+        (lambda: sg.Contact.point(p, np.array([1, 0, False], dtype=object), 0.5), ("normal", "WrongType")),
+        (lambda: sg.allocate(grasp, [0, 0, -1, 0, 0, False]), ("external_wrench", "WrongType")),
+        (
+            lambda: sg.Agent("a", [0], contact_jacobian=[[1.0], [0.0], [True]], max_joint_torque=[1]),
+            ("contact_jacobian", "WrongType"),
+        ),
+        (
+            lambda: sg.Agent("a", [0], contact_jacobian=np.ones((3, 1)), max_joint_torque=[True]),
+            ("max_joint_torque", "WrongType"),
+        ),
     ]
     for f, expected in cases:
         with pytest.raises(sg.InputError) as e:
