@@ -749,6 +749,51 @@ fn force_closure_and_the_friction_it_needs() {
     );
     let fc = force_closure(&pinch, &s);
     assert!(!fc.is_force_closure && fc.rank == 5, "{fc:?}");
+    // A knife edge: the best internal force squeezes with the first two
+    // contacts and leaves the third at zero (a third contact that `locate`
+    // placed on a cylinder), so the margin is exactly 0. clarabel returns
+    // d = 1.2e-8, above the cutoff; the margin must be what the internal
+    // force provably has. Independent evidence: a closure grasp with
+    // unbounded forces holds every load, and this one drops 1 N.
+    let edge = Grasp::new(vec![
+        Contact::point(
+            Vector3::new(0.037588, 0.0, -0.013681),
+            Vector3::new(-0.939693, -0.0, 0.34202),
+            0.6,
+        )
+        .unwrap(),
+        Contact::point(
+            Vector3::new(-0.038794, 0.00684, 0.006946),
+            Vector3::new(0.969846, -0.17101, -0.173648),
+            0.6,
+        )
+        .unwrap(),
+        Contact::point(
+            Vector3::new(
+                0.009834611058108279,
+                0.02834220219629615,
+                0.027025216067182903,
+            ),
+            Vector3::new(-0.3278203686036093, -0.9447400732098717, -0.0),
+            0.6,
+        )
+        .unwrap(),
+    ])
+    .unwrap();
+    let fc = force_closure(&edge, &s);
+    assert!(!fc.is_force_closure && fc.rank == 6, "{fc:?}");
+    assert!(
+        fc.margin.unwrap() <= screwgrasp::allocate::FORCE_CLOSURE_TOL,
+        "{fc:?}"
+    );
+    let drop = Wrench::new(Vector3::new(0.0, 0.0, -1.0), Vector3::zeros());
+    let a = allocate(&edge, &drop, &Task::default(), &s).unwrap();
+    assert!(
+        matches!(a.status, Status::Infeasible { .. }),
+        "{:?}",
+        a.status
+    );
+    assert!(min_friction_for_closure(&edge, &s).unwrap() > 0.6);
     // Closure implies every random load is held.
     let closed = grasp(ring(-0.01, 4), 0.6);
     assert!(force_closure(&closed, &s).is_force_closure);

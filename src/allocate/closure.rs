@@ -21,7 +21,7 @@ use super::program::Program;
 use super::settings::Settings;
 use crate::grasp::Grasp;
 use crate::math::Real;
-use crate::scaled::{ScaledContact, Scaling, grasp_matrix, length_scale};
+use crate::scaled::{Columns, ScaledContact, Scaling, grasp_matrix, length_scale};
 use crate::spatial::Wrench;
 
 /// A margin at or below this is not force closure: the internal force
@@ -36,8 +36,12 @@ pub struct ForceClosure {
     /// Its singular values, largest first (dimensionless, torques over the
     /// length scale).
     pub singular_values: Vec<Real>,
-    /// The best internal force's margin `d` (see the module docs); `None`
-    /// when no internal force with a positive total normal force exists.
+    /// The best internal force's margin `d` (see the module docs), as that
+    /// force provably has it: the solver's internal force is moved onto
+    /// exact equilibrium and its slacks measured, so the value is within
+    /// the solver's tolerance (about 1e-8) below the optimum, never above
+    /// it. `None` when no internal force with a positive total normal force
+    /// exists.
     pub margin: Option<Real>,
     /// Rank 6 and a margin above [`FORCE_CLOSURE_TOL`].
     pub is_force_closure: bool,
@@ -103,8 +107,12 @@ fn internal_margin(grasp: &Grasp, settings: &Settings) -> Option<Real> {
     let mut p = Program::new(1, 7);
     p.q_global[0] = -1.0;
     p.e_rhs[6] = grasp.len() as Real;
-    for c in grasp.contacts() {
-        let sc = ScaledContact::new(c, 0.0, &scaling);
+    let contacts: Vec<ScaledContact> = grasp
+        .contacts()
+        .iter()
+        .map(|c| ScaledContact::new(c, 0.0, &scaling))
+        .collect();
+    for sc in &contacts {
         let d = sc.kind.vars();
         let g = sc.columns();
         let mut blk = p.push_block(d, &[contact_cone(sc.kind)]);
@@ -120,18 +128,70 @@ fn internal_margin(grasp: &Grasp, settings: &Settings) -> Option<Real> {
     }
     // Fast settings first; clarabel's robust ones when they do not conclude.
     let d_of = |o: &Outcome| match o {
-        Outcome::Solved { point, .. } => point.x.first().copied().filter(|d| d.is_finite()),
+        Outcome::Solved { point, .. } => {
+            let locals = (0..contacts.len()).map(|k| point.locals(&p, k));
+            certified_margin(&contacts, locals).map(|d| d.min(1.0))
+        }
         _ => None,
     };
     let iters = settings.max_iterations;
     let (first, _) = clarabel::run_once(&p, clarabel::fast_settings(Form::Contact, false, iters));
     if let Some(d) = d_of(&first) {
-        return Some(d.min(1.0));
+        return Some(d);
     }
     if matches!(first, Outcome::Infeasible { .. }) {
         return None;
     }
     let (second, _) =
         clarabel::run_once(&p, clarabel::robust_settings(Form::Contact, false, iters));
-    d_of(&second).map(|d| d.min(1.0))
+    d_of(&second)
+}
+
+/// The margin that the solver's internal force provably has, not the
+/// margin the solver reports: the solver meets its constraints only to its
+/// tolerances (1e-8), so a grasp whose best internal force touches a cone
+/// (margin exactly 0, as where a third contact carries nothing) came back
+/// with `d` = 1.2e-8 and was called force closure.
+///
+/// The point's forces (`locals`, scaled, per contact as in the margin
+/// program) are first moved onto `Σ w_i = 0` by the least change
+/// `Gᵀ (G Gᵀ)⁻¹ r`; what rounding leaves of the residual, `r'`, could be
+/// removed by forces of norm at most `‖r'‖ / σ_min(G)`, which changes a
+/// contact's slack `n − ‖(a, b)‖` by at most `√2` times that. The margin
+/// is the least slack less that, over the mean normal force. `None` when
+/// the scaled grasp matrix has no full rank or the mean normal force is not
+/// positive (no internal force to certify).
+fn certified_margin<'a>(
+    contacts: &[ScaledContact],
+    locals: impl Iterator<Item = &'a [Real]>,
+) -> Option<Real> {
+    use crate::math::{Matrix6, Vector6};
+    use crate::scaled::Local;
+    let mut blocks: Vec<(Columns, Local)> = Vec::with_capacity(contacts.len());
+    for (sc, x) in contacts.iter().zip(locals) {
+        let mut v = Local::zeros();
+        for (r, value) in x.iter().enumerate().take(sc.kind.vars()) {
+            v[sc.kind.local_index(r)] = *value;
+        }
+        blocks.push((sc.columns(), v));
+    }
+    let residual =
+        |blocks: &[(Columns, Local)]| -> Vector6 { blocks.iter().map(|(g, v)| g * v).sum() };
+    let gram: Matrix6 = blocks.iter().map(|(g, _)| g * g.transpose()).sum();
+    let y = gram.cholesky()?.solve(&residual(&blocks));
+    for (g, v) in &mut blocks {
+        *v -= g.transpose() * y;
+    }
+    let least = gram.symmetric_eigenvalues().min();
+    if !(least > 0.0) {
+        return None;
+    }
+    let correction = residual(&blocks).norm() / least.sqrt();
+    let slack = blocks
+        .iter()
+        .map(|(_, v)| v[0] - v.fixed_rows::<3>(1).norm())
+        .fold(Real::INFINITY, Real::min);
+    let mean = blocks.iter().map(|(_, v)| v[0]).sum::<Real>() / blocks.len() as Real;
+    let margin = (slack - std::f64::consts::SQRT_2 * correction) / mean;
+    (mean > 0.0 && margin.is_finite()).then_some(margin)
 }
