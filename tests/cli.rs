@@ -1113,8 +1113,25 @@ fn batch_resume_keeps_only_lines_that_answer_their_problems() {
             .collect::<String>()
     };
     let foreign_text = std::fs::read_to_string(&foreign).unwrap();
+    // The fifth line's place, with no solution in it (or a made-up one).
+    let fifth: serde_json::Value = serde_json::from_str(lines[4]).unwrap();
+    let place = |extra: &str| {
+        format!(
+            "{{\"file\":{},\"line\":5{extra}}}\n",
+            fifth["file"], // a JSON string, quoted
+        )
+    };
     for (kept, why) in [
         (head(4) + "garbage\n", "line 5 is not a solution line"),
+        (head(4) + &place(""), "line 5 is not a solution line"),
+        (
+            head(4) + &place(",\"status\":\"optimal\",\"objective_value\":-999"),
+            "line 5 is not a solution line",
+        ),
+        (
+            head(4) + &place(",\"status\":\"done\",\"objective\":\"x\",\"contacts\":[]"),
+            "line 5 is not a solution line",
+        ),
         (head(4) + "\n", "line 5 is not a solution line"),
         (
             head(3) + &head(3),
@@ -1141,6 +1158,32 @@ fn batch_resume_keeps_only_lines_that_answer_their_problems() {
             "left as it was"
         );
     }
+    // A kept line of an invalid problem counts as the whole run would: the
+    // resumed run exits 2, and its summary says so.
+    let broken = dir.path().join("broken.jsonl");
+    let mut problems: Vec<String> = std::fs::read_to_string(&input)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    problems[1] = "{}".into();
+    std::fs::write(&broken, problems.join("\n") + "\n").unwrap();
+    let out = dir.path().join("broken_out.jsonl");
+    assert_eq!(run(&["batch", &s(&broken), "--out", &s(&out)]).code, 2);
+    let whole = std::fs::read_to_string(&out).unwrap();
+    let first_three: String = whole.lines().take(3).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&out, first_three).unwrap();
+    let r = run(&["batch", &s(&broken), "--out", &s(&out), "--resume"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains(", 1 invalid (the kept lines included)"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        untimed(&std::fs::read_to_string(&out).unwrap()),
+        untimed(&whole)
+    );
 }
 
 #[test]

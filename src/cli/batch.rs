@@ -49,18 +49,19 @@ pub struct Args {
 }
 
 /// Opens `path` to continue a stopped run: the file cut back to its last
-/// complete line (one ending in a newline), opened for appending, and how
-/// many complete lines it holds. A missing file starts afresh. Every kept
-/// line must be the solution of the problem in its place among `inputs`
-/// (its `file` and `line`), or resuming is refused: an output from other
-/// inputs, a blank or foreign line, or more lines than problems would
-/// otherwise be kept as answers.
-fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, usize), Failure> {
+/// complete line (one ending in a newline), opened for appending, and the
+/// count of its complete lines by status (they count in the summary and
+/// the exit code as if solved now). A missing file starts afresh. Every
+/// kept line must be the solution of the problem in its place among
+/// `inputs` (its `file` and `line`, and a `status` of a solution line), or
+/// resuming is refused: an output from other inputs, a blank or foreign
+/// line, or more lines than problems would otherwise be kept as answers.
+fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, [usize; 4]), Failure> {
     let fail = |e: std::io::Error| Failure::Input(format!("{}: cannot resume: {e}", shown(path)));
     let refuse = |n: usize, what: String| {
         Failure::Input(format!("{}: cannot resume: line {n} {what}", shown(path)))
     };
-    let (mut keep, mut done) = (0u64, 0usize);
+    let (mut keep, mut done, mut counts) = (0u64, 0usize, [0usize; 4]);
     match File::open(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => return Err(fail(e)),
@@ -97,6 +98,20 @@ fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, usize), Failure> {
                         format!("is not the solution of problem {number} ({place})"),
                     ));
                 }
+                let status = kept
+                    .get("status")
+                    .and_then(|s| s.as_str())
+                    .and_then(LineStatus::of_name)
+                    .filter(|s| {
+                        // What every line of its status carries.
+                        let has = |field: &str| kept.get(field).is_some();
+                        match s {
+                            LineStatus::Invalid => has("error"),
+                            _ => has("objective") && has("contacts"),
+                        }
+                    })
+                    .ok_or_else(|| refuse(number, "is not a solution line".into()))?;
+                counts[status as usize] += 1;
                 keep += n as u64;
                 done += 1;
             }
@@ -111,7 +126,7 @@ fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, usize), Failure> {
     file.set_len(keep).map_err(fail)?;
     let mut file = file;
     std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0)).map_err(fail)?;
-    Ok((file, done))
+    Ok((file, counts))
 }
 
 /// Refuses an output path that is one of the inputs, or a `*.json` file in
@@ -276,14 +291,14 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .num_threads(jobs)
         .build()
         .map_err(|e| Failure::Internal(format!("starting {jobs} threads: {e}")))?;
-    let mut skip = 0;
+    let (mut skip, mut kept) = (0, [0usize; 4]);
     if let Some(out) = &args.out {
         check_output(out, &args.inputs)?;
     }
     let mut sink: Box<dyn Write> = match &args.out {
         Some(path) if args.resume => {
-            let (file, done) = reopen(path, &args.inputs)?;
-            skip = done;
+            let (file, counts) = reopen(path, &args.inputs)?;
+            (skip, kept) = (counts.iter().sum(), counts);
             Box::new(std::io::BufWriter::new(file))
         }
         Some(path) => Box::new(std::io::BufWriter::new(
@@ -356,6 +371,11 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     }
     let total: usize = counts.iter().sum();
     let secs = start.elapsed().as_secs_f64();
+    // The statuses (and so the exit code) are of every line of the output,
+    // the kept ones included: a resumed run ends as the whole run would.
+    for (all, k) in counts.iter_mut().zip(kept) {
+        *all += k;
+    }
     let resumed = if args.resume {
         format!(" after the {skip} kept from the stopped run")
     } else {
@@ -363,13 +383,18 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     };
     let _ = writeln!(
         std::io::stderr(),
-        "screwgrasp batch: {total} problems{resumed} in {secs:.2} s ({:.0}/s, {jobs} thread{}): {} optimal, {} infeasible, {} solver_failure, {} invalid",
+        "screwgrasp batch: {total} problems{resumed} in {secs:.2} s ({:.0}/s, {jobs} thread{}): {} optimal, {} infeasible, {} solver_failure, {} invalid{}",
         total as f64 / secs.max(1e-9),
         if jobs == 1 { "" } else { "s" },
         counts[LineStatus::Optimal as usize],
         counts[LineStatus::Infeasible as usize],
         counts[LineStatus::SolverFailure as usize],
         counts[LineStatus::Invalid as usize],
+        if args.resume {
+            " (the kept lines included)"
+        } else {
+            ""
+        },
     );
     Ok(if counts[LineStatus::Invalid as usize] > 0 {
         Exit::InvalidInput

@@ -593,6 +593,32 @@ pub enum LineStatus {
     Invalid = 3,
 }
 
+impl LineStatus {
+    /// Every status, in the order of their numbers.
+    pub const ALL: [LineStatus; 4] = [
+        LineStatus::Optimal,
+        LineStatus::Infeasible,
+        LineStatus::SolverFailure,
+        LineStatus::Invalid,
+    ];
+
+    /// Its `status` in a line: `optimal`, `infeasible`, `solver_failure`,
+    /// `invalid_input`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LineStatus::Optimal => "optimal",
+            LineStatus::Infeasible => "infeasible",
+            LineStatus::SolverFailure => "solver_failure",
+            LineStatus::Invalid => "invalid_input",
+        }
+    }
+
+    /// The status a line's `status` names, if it names one.
+    pub fn of_name(name: &str) -> Option<LineStatus> {
+        LineStatus::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
 #[derive(Serialize)]
 struct Solved<'a> {
     file: &'a str,
@@ -626,7 +652,7 @@ pub fn solution_line(
         let l = Invalid {
             file,
             line,
-            status: "invalid_input",
+            status: LineStatus::Invalid.name(),
             error,
         };
         (
