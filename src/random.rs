@@ -38,6 +38,17 @@ impl ShapeKind {
         ShapeKind::Box,
         ShapeKind::Cylinder,
     ];
+
+    /// Its name in the format's `object.shape` (`sphere`, `ellipsoid`,
+    /// `box`, `cylinder`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ShapeKind::Sphere => "sphere",
+            ShapeKind::Ellipsoid => "ellipsoid",
+            ShapeKind::Box => "box",
+            ShapeKind::Cylinder => "cylinder",
+        }
+    }
 }
 
 /// Which contact models to draw.

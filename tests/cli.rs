@@ -1599,3 +1599,27 @@ fn validate_lists_every_width_and_sees_past_a_bad_format() {
     let r = run(&["validate", &f.display().to_string()]);
     assert_eq!(r.stdout.lines().count(), 1, "{}", r.stdout);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_is_not_the_inputs_fault() {
+    // Exit 1 (a failure that is not the input's), not 2, when writing the
+    // output fails: /dev/full refuses every write with ENOSPC.
+    let dir = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.display().to_string();
+    let full = dir.path().join("full.jsonl");
+    std::os::unix::fs::symlink("/dev/full", &full).unwrap();
+    let r = run(&["generate", "--count", "3", &s(&full)]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("cannot write") && r.stderr.contains("No space"),
+        "{}",
+        r.stderr
+    );
+    let r = run(&["batch", "problems/tripod_sphere.json", "--out", &s(&full)]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    // Creating the output where it cannot be is the caller's: exit 2.
+    let nowhere = dir.path().join("no/such/dir/out.jsonl");
+    let r = run(&["generate", "--count", "3", &s(&nowhere)]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+}

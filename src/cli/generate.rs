@@ -70,8 +70,13 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         ModelsArg::Frictionless => ModelMix::Frictionless,
         ModelsArg::Mixed => ModelMix::Mixed,
     };
+    // Creating OUT can fail for the caller's reasons (no such directory, a
+    // file in the way: exit 2); writing into it for the machine's (a full
+    // disk: exit 1), as for every command.
     let out_err =
         |e: std::io::Error| Failure::Input(format!("{}: cannot write: {e}", shown(&args.out)));
+    let write_err =
+        |e: std::io::Error| Failure::Internal(format!("{}: cannot write: {e}", shown(&args.out)));
     let jsonl = args.out.extension().is_some_and(|x| x == "jsonl");
     let mut sink = if jsonl {
         Some(std::io::BufWriter::new(
@@ -100,7 +105,13 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         let p =
             random_problem(&spec, seed).map_err(|e| Failure::Input(format!("generate: {e}")))?;
         let problem = Problem {
-            name: Some(format!("random {} contacts, seed {seed}", args.contacts)),
+            // The shape named: with `--shape mixed` it is problem k's, not
+            // what `--seed {seed}` alone would draw.
+            name: Some(format!(
+                "random {} contacts on a {}, seed {seed}",
+                args.contacts,
+                shape.name()
+            )),
             grasp: p.grasp,
             external: p.external,
             task: Task::new(args.objective.into()),
@@ -109,17 +120,17 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         };
         let json = problem.to_json();
         match &mut sink {
-            Some(w) => writeln!(w, "{json}").map_err(out_err)?,
+            Some(w) => writeln!(w, "{json}").map_err(write_err)?,
             None => {
                 let path = args.out.join(format!("problem_{k:06}.json"));
                 let text = serde_json::to_string_pretty(&json)
                     .map_err(|e| Failure::Internal(e.to_string()))?;
-                std::fs::write(&path, text + "\n").map_err(out_err)?;
+                std::fs::write(&path, text + "\n").map_err(write_err)?;
             }
         }
     }
     if let Some(mut w) = sink {
-        w.flush().map_err(out_err)?;
+        w.flush().map_err(write_err)?;
     }
     Ok(Exit::Done)
 }
