@@ -515,6 +515,34 @@ fn huge_files_are_refused_without_reading_them() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("more than the 64 MiB"), "{err}");
+    // The same through a pipe, which has no size up front: a valid problem,
+    // 64 MiB of spaces, then junk. It was cut at the limit and called ok.
+    let mut child = bin()
+        .args(["validate", "/dev/stdin"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || {
+        use std::io::Write;
+        let problem = r#"{"external_wrench":{"force":[0,0,-1]},"contacts":[{"position":[0,0,0],"normal":[0,0,1],"friction":0}]}"#;
+        let spaces = vec![b' '; 1 << 20];
+        // The reader may stop early and close the pipe: errors are fine.
+        let _ = stdin.write_all(problem.as_bytes());
+        for _ in 0..65 {
+            if stdin.write_all(&spaces).is_err() {
+                return;
+            }
+        }
+        let _ = stdin.write_all(br#"{"trailing":"junk"}"#);
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("more than the 64 MiB"), "{said}");
     // 200 000 contacts written compactly (under the size and value
     // limits): read, then refused by the contact limit, as one line.
     let many = dir.path().join("many.json");

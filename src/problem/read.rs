@@ -892,5 +892,13 @@ pub fn read_limited(path: &FsPath) -> Result<String, String> {
             std::io::ErrorKind::InvalidData => "is not UTF-8 text".to_string(),
             _ => e.to_string(),
         })?;
+    // A pipe or a device has no length to check up front; what it gave past
+    // the limit is refused, not cut off and parsed.
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(format!(
+            "has more than the {} MiB a problem file may have",
+            MAX_FILE_BYTES >> 20
+        ));
+    }
     Ok(text)
 }
