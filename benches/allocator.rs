@@ -19,7 +19,9 @@
 //!   their load, N = 3 and 8, each answered with a verified certificate.
 //! - `large/N`, `large_whole/N` and `large_clarabel/N`: 125 to 1000 mixed
 //!   contacts; `auto` (contact generation), the structured method on the
-//!   whole program (`--engine structured`) and clarabel on it.
+//!   whole program (`--engine structured`) and clarabel on it;
+//!   `large_refined/400`: 400 contacts, a hundred at tiny lower bounds, whose
+//!   answer the dense refinement improves within its work budget.
 //! - `agents/{none,loose,binding,none_reusable,binding_reusable}/N`: the
 //!   same grasps with two-contact fingers of two joints each, without
 //!   agents, with effort limits that do not bind and that bind.
@@ -341,6 +343,19 @@ fn large(c: &mut Criterion) {
         let clarabel = s.with_engine(EngineChoice::Clarabel);
         g.bench_function(BenchmarkId::new("large_clarabel", n), |b| {
             b.iter(|| black_box(allocate(&p.grasp, &p.external, &t, &clarabel)))
+        });
+    }
+    // 400 contacts, a hundred of them at lower bounds of 1e-8 of a 5e7 N
+    // load: the polish's cost triggers the dense refinement at its largest,
+    // which its work budget bounds (it took 20 s before).
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/near_critical/bounds_400_contacts.json"
+    );
+    if let Ok(p) = screwgrasp::Problem::from_file(std::path::Path::new(path)) {
+        let s = Settings::default();
+        g.bench_function("large_refined/400", |b| {
+            b.iter(|| black_box(allocate(&p.grasp, &p.external, &p.task, &s)))
         });
     }
     g.finish();

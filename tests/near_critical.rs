@@ -76,6 +76,32 @@ fn optima_near_critical_friction_are_as_low_as_an_independent_feasible_point() {
     }
 }
 
+/// 400 contacts with a hundred at lower bounds of 1e-8 of a 5e7 N load: the
+/// polish's cost triggers the dense refinement at its largest, which ran
+/// 20 s (600 × 600 factorisations from four starts) before it had a work
+/// budget (`refine::WORK`; the speed is `cargo bench`'s
+/// `allocator/large_refined/400`). Within the budget the answer must still
+/// be verified and within 1e-7 of the 54 660 472.225 N that the unbudgeted
+/// refinement reached (a verified point: an upper bound on the optimum;
+/// clarabel's answer, refined likewise, agrees).
+#[test]
+fn a_refinement_of_a_hundred_active_bounds_keeps_its_accuracy_within_its_budget() {
+    let name = "bounds_400_contacts";
+    let p = load(name);
+    for (engine, a) in both_engines(name, &p) {
+        let Status::Optimal(opt) = &a.status else {
+            panic!("{name} {engine:?}: {:?}", a.status);
+        };
+        assert_verified(&p.grasp, &p.external, &p.task, &a, 1e-9, name);
+        let unbudgeted = 54_660_472.225_325_73;
+        assert!(
+            (opt.objective_value / unbudgeted - 1.0).abs() <= 1e-7,
+            "{engine:?}: {} against {unbudgeted}",
+            opt.objective_value
+        );
+    }
+}
+
 /// Every contact of an optimal answer reads cleanly, wherever the answer
 /// came from (polished, refined, or an engine's own, kept as it came):
 /// no negative normal force, no friction beyond its cone relative to the

@@ -4,7 +4,8 @@
 
 use super::polish::{polish, settle};
 use super::refine::{
-    AMPLIFIED, Scaled, raw_fraction, refine, refined_verified, verified_within, worth_refining,
+    AMPLIFIED, Scaled, Work, raw_fraction, refine, refined_verified, verified_within,
+    worth_refining,
 };
 use super::settings::{Objective, Task};
 use super::solution::{AgentMotion, Certificate, ContactForce, Optimum, SolverTrouble, Status};
@@ -119,8 +120,10 @@ pub(crate) fn optimum(ctx: &Context<'_>, locals: Vec<Local>) -> Status {
             (&locals, false),
             (&locals, true),
         ];
+        // One budget for them all (see refine::WORK).
+        let mut work = Work::new();
         for (start, damped) in starts {
-            let Some(mut better) = refine(scaled, start, damped) else {
+            let Some(mut better) = refine(scaled, start, damped, &mut work) else {
                 continue;
             };
             polish(&ctx.contacts, &ctx.rows, &w, &mut better, 0.0);

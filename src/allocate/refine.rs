@@ -58,6 +58,36 @@ const MAX_UNKNOWNS: usize = 600;
 /// Newton steps at most; it converges in three to six from a polished point.
 const MAX_STEPS: usize = 30;
 
+/// The arithmetic (floating-point operations, counted as dense kernels cost
+/// them) that all the refinements of one answer may spend: about 0.3 s on
+/// this project's machine. A dense factorisation of `u` unknowns costs
+/// `u³ / 1.5`, so a refinement near [`MAX_UNKNOWNS`] gets a few steps, one
+/// of a hundred unknowns all it asks for (it converges in three to six).
+/// Without it, a 400-contact grasp with a hundred contacts at their lower
+/// bounds ran 4 starts × 4 rounds × 30 steps of 600 × 600 factorisations:
+/// 20 s for one solve.
+const WORK: Real = 1e9;
+
+/// What is left of a [`WORK`] budget.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Work(Real);
+
+impl Work {
+    /// A full budget.
+    pub(crate) fn new() -> Work {
+        Work(WORK)
+    }
+
+    /// Spends `flops` if that much is left (true), else spends nothing.
+    fn spend(&mut self, flops: Real) -> bool {
+        let ok = flops <= self.0;
+        if ok {
+            self.0 -= flops;
+        }
+        ok
+    }
+}
+
 /// A refined point is kept only if it passes the independent check with
 /// this fraction of its tolerances: near critical friction an objective
 /// can fall by the amplification times whatever violation a check
@@ -435,11 +465,16 @@ impl Restricted<'_> {
 /// down. The active set is the one at `raw`, corrected after each solve:
 /// a constraint the solution breaks joins it, one whose multiplier has the
 /// wrong sign leaves it, up to [`ROUNDS`] times.
-pub(crate) fn refine(ctx: Scaled<'_>, raw: &[Local], damped: bool) -> Option<Vec<Local>> {
+pub(crate) fn refine(
+    ctx: Scaled<'_>,
+    raw: &[Local],
+    damped: bool,
+    work: &mut Work,
+) -> Option<Vec<Local>> {
     let mut prog = Restricted::at(ctx, raw);
     let mut z = prog.pack(raw);
     for _ in 0..ROUNDS {
-        let y = newton(&prog, &mut z, damped)?;
+        let y = newton(&prog, &mut z, damped, work)?;
         let mut x = raw.to_vec();
         prog.unpack(&z, &mut x);
         if !prog.revise(&x, &y) {
@@ -461,10 +496,24 @@ const ROUNDS: usize = 4;
 /// `damped`: shortened by halving until `‖F‖` falls (from multipliers that
 /// are only a least-squares guess, a full step can overshoot by orders of
 /// magnitude), else taken in full (which, measured, converges where the
-/// damped steps crawl along a narrow valley of `‖F‖`).
-fn newton(prog: &Restricted<'_>, z: &mut DVector<Real>, damped: bool) -> Option<DVector<Real>> {
+/// damped steps crawl along a narrow valley of `‖F‖`). It stops, at the
+/// best point so far, when `work` runs out.
+fn newton(
+    prog: &Restricted<'_>,
+    z: &mut DVector<Real>,
+    damped: bool,
+    work: &mut Work,
+) -> Option<DVector<Real>> {
     let (n, m) = (prog.vars, prog.rows());
     if n == 0 || n + m > MAX_UNKNOWNS {
+        return None;
+    }
+    let (nf, mf) = (n as Real, m as Real);
+    // The dense kernels' costs: J Jᵀ and its factor; one residual (the
+    // constraints' Jacobian and Jᵀ y); one Newton step's matrix and factor.
+    let (start, residual_cost) = (mf * mf * nf + mf * mf * mf / 3.0, 4.0 * nf * mf + nf * nf);
+    let step_cost = (nf + mf).powi(3) / 1.5 + nf * nf + 2.0 * nf * mf;
+    if !work.spend(start + residual_cost) {
         return None;
     }
     // First multipliers: least squares on stationarity, (J Jᵀ) y = −J ∇f.
@@ -488,6 +537,9 @@ fn newton(prog: &Restricted<'_>, z: &mut DVector<Real>, damped: bool) -> Option<
     let mut now = residual(z, &y).norm();
     let mut best = (now, z.clone(), y.clone());
     for _ in 0..MAX_STEPS {
+        if !work.spend(step_cost) {
+            break;
+        }
         let (_, jac) = prog.constraints(z);
         let (_, hess) = prog.objective(z);
         let w = prog.hessian(&hess, &y);
@@ -513,6 +565,9 @@ fn newton(prog: &Restricted<'_>, z: &mut DVector<Real>, damped: bool) -> Option<
         let mut alpha = 1.0;
         let mut taken = false;
         for _ in 0..40 {
+            if !work.spend(residual_cost) {
+                break;
+            }
             let (tz, ty) = (&*z + step.rows(0, n) * alpha, &y + step.rows(n, m) * alpha);
             let trial = residual(&tz, &ty).norm();
             if !damped || trial < (1.0 - 1e-4 * alpha) * now {
