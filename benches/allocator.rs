@@ -354,7 +354,7 @@ fn large(c: &mut Criterion) {
     );
     if let Ok(p) = screwgrasp::Problem::from_file(std::path::Path::new(path)) {
         let s = Settings::default();
-        g.bench_function("large_refined/400", |b| {
+        g.bench_function(BenchmarkId::new("large_refined", 400), |b| {
             b.iter(|| black_box(allocate(&p.grasp, &p.external, &p.task, &s)))
         });
     }

@@ -59,14 +59,17 @@ const MAX_UNKNOWNS: usize = 600;
 const MAX_STEPS: usize = 30;
 
 /// The arithmetic (floating-point operations, counted as dense kernels cost
-/// them) that all the refinements of one answer may spend: about 0.3 s on
+/// them) that all the refinements of one answer may spend: about 0.1 s on
 /// this project's machine. A dense factorisation of `u` unknowns costs
-/// `u³ / 1.5`, so a refinement near [`MAX_UNKNOWNS`] gets a few steps, one
-/// of a hundred unknowns all it asks for (it converges in three to six).
-/// Without it, a 400-contact grasp with a hundred contacts at their lower
-/// bounds ran 4 starts × 4 rounds × 30 steps of 600 × 600 factorisations:
-/// 20 s for one solve.
-const WORK: Real = 1e9;
+/// `u³ / 1.5`, so a refinement of a hundred unknowns gets all the steps it
+/// asks for (it converges in three to six) many times over, one near
+/// [`MAX_UNKNOWNS`] two. Without it, a 400-contact grasp with a hundred
+/// contacts at their lower bounds ran 4 starts × 4 rounds × 30 steps of
+/// 600 × 600 factorisations: 20 s for one solve, for an objective 1.3e-8
+/// lower than the polished answer's (at 1e9 it took 0.53 s and gained
+/// nothing; at 3e8 the solve takes 0.16 s, `cargo bench`'s
+/// `allocator/large_refined/400`).
+const WORK: Real = 3e8;
 
 /// What is left of a [`WORK`] budget.
 #[derive(Clone, Copy, Debug)]
