@@ -102,9 +102,10 @@ impl JointModel {
         self.jacobian.column(joint).norm()
     }
 
-    /// `τ = Jᵀ f_a + bias` for the agent's forces in its listed order (N);
-    /// forces beyond the Jacobian's `k` contacts are ignored, missing ones
-    /// count as zero.
+    /// `τ = Jᵀ f_a + bias` (N·m per revolute joint, N per prismatic one) for
+    /// `forces`, the forces (N, object frame) that the agent's contacts
+    /// apply to the object, in its listed order; forces beyond the
+    /// Jacobian's `k` contacts are ignored, missing ones count as zero.
     pub fn torques(&self, forces: &[Vector3]) -> Vec<Real> {
         let k = self.jacobian.nrows() / 3;
         (0..self.joints())

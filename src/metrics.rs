@@ -49,7 +49,8 @@ pub const MAX_CONE_EDGES: usize = 64;
 /// `epsilon_linf: null`. The sums are highly degenerate
 /// (every contact's polygon repeated in parallel copies), and Qhull's
 /// merging of coplanar facets in six dimensions is slow on them: measured
-/// here, 0.5 s for the 729 points of three point contacts with 8 edges,
+/// here, 0.32 s (the `cargo bench` median; about 0.55 s as one cold run)
+/// for the 729 points of three point contacts with 8 edges,
 /// 9 s for the 6561 of four.
 pub const MAX_HULL_POINTS: usize = 1_000;
 
@@ -135,7 +136,8 @@ pub struct QualityMetrics {
     pub epsilon_linf: Option<Real>,
     /// The 6-D volume of the L1 hull (torques over the scale); 0 when it is
     /// not 6-dimensional. The same whatever point torques are taken about
-    /// (computed about the contacts' centroid).
+    /// (the exact hull's, where it is simplicial; else a joggled hull's
+    /// about the contacts' centroid).
     pub volume: Real,
     /// Generators per linearised cone.
     pub cone_edges: usize,

@@ -29,7 +29,8 @@ pub struct AnalyticComparison {
     /// a consistency check that is at rounding level.
     pub optimum_check: Option<Real>,
     /// Per agent of the grasp: the analytic allocation's joint torques `τ =
-    /// Jᵀ f_a + bias` (N·m), `None` without a Jacobian (empty without
+    /// Jᵀ f_a + bias` (N·m, or N for a prismatic joint; `f_a` the forces the
+    /// agent's contacts apply to the object), `None` without a Jacobian (empty without
     /// agents). The closed forms know nothing of the agents' limits.
     pub joint_torques: Vec<Option<Vec<Real>>>,
     /// The agents' limits the analytic allocation breaks, as `(agent,

@@ -30,7 +30,7 @@
 //!    forces so that only those (and the torsions) remain;
 //! 3. an engine (`solve.rs`): the structured interior-point method
 //!    (`structured/`, every formulation, each block eliminated so that only
-//!    the 6×6 to 8×8 coupling system is factored), or clarabel
+//!    the 6×6 or 7×7 coupling system is factored), or clarabel
 //!    (`clarabel.rs`, with a ladder from fast to robust settings);
 //! 4. the polish (`polish.rs`) and the independent check (`verify.rs`) of
 //!    the SI forces, or of the escape twist (`conclude.rs`);

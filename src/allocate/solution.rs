@@ -51,7 +51,8 @@ pub struct AgentForces {
     pub joint_torque_usage: Option<Real>,
     /// The limits that hold with equality, within the check's tolerance
     /// ([`crate::allocate::CONE_TOL`] of the force scale, times the joint's
-    /// Jacobian column norm for a joint).
+    /// Jacobian column norm for a joint; a limit's scale is at most 1000
+    /// times the limit itself, so a tiny limit is held to 1e-6 of itself).
     pub active_limits: Vec<AgentLimit>,
 }
 

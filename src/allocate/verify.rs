@@ -71,7 +71,8 @@ pub struct ForceCheck {
     pub cone: Real,
     /// The worst agent-limit violation: a total normal force over the
     /// force scale, a joint effort over the force scale times the joint's
-    /// Jacobian column norm (the effort a unit force along it makes).
+    /// Jacobian column norm (the effort a unit force along it makes); each
+    /// limit's scale at most 1000 times the limit.
     pub agents: Real,
     /// The force scale (N): the problem's, or the largest contact force if
     /// larger.

@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long)]
     torque_scale: Option<Real>,
     /// The most points of the L∞ wrench space to hand to Qhull (0 skips
-    /// ε L∞; about 0.6 s at the 729 of a tripod with 8 edges).
+    /// ε L∞; about 0.3 to 0.55 s at the 729 of a tripod with 8 edges).
     #[arg(long, default_value_t = screwgrasp::metrics::MAX_HULL_POINTS)]
     linf_points: usize,
 }

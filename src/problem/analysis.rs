@@ -197,7 +197,7 @@ impl AnalysisOut {
     /// singular values, torques about the contacts' centroid over the
     /// length scale), force closure and its margin, the least friction for
     /// closure, and for three contacts the paper's closed forms (§4
-    /// multipliers of the load, eq. 9; the §5 basis, eqs. 10–13), and the
+    /// multipliers of the load, eqs. 9–11; the §5 basis, eqs. 12–13), and the
     /// quality metrics with `metrics` (its friction margin replaced by the
     /// file's).
     pub fn new(p: &Problem, metrics: &MetricsSettings) -> Result<AnalysisOut, MetricsError> {

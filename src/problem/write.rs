@@ -119,7 +119,8 @@ pub struct AnalyticOut {
     pub normal_sum: Option<Real>,
     /// Largest §5-vs-optimiser tangential difference (N); null without optimum.
     pub optimum_check: Option<Real>,
-    /// Per agent: the analytic allocation's joint torques (N·m), null
+    /// Per agent: the analytic allocation's joint torques (N·m, or N for a
+    /// prismatic joint), null
     /// without a Jacobian; absent without agents (outer `None`), null
     /// where `status` is not `ok` (`Some(None)`), as the other fields.
     #[serde(skip_serializing_if = "Option::is_none")]

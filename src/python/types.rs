@@ -181,7 +181,8 @@ impl PyContact {
 /// the Jacobian's order) and its limits. `contact_jacobian` is `3k × m`
 /// (rows `3j..3j+2`: the velocity of its `j`-th contact point per unit
 /// joint velocity, object frame); `max_joint_torque` (N·m, or N for a
-/// prismatic joint) bounds `|Jᵀ f_a + joint_torque_bias|`.
+/// prismatic joint) bounds `|Jᵀ f_a + joint_torque_bias|`, with `f_a` the
+/// forces (N) its contacts apply to the object, stacked in its order.
 #[pyclass(name = "Agent", module = "screwgrasp", frozen)]
 #[derive(Clone)]
 pub(crate) struct PyAgent {
@@ -434,19 +435,22 @@ impl PyAllocation {
         self.inner.optimum().map(|o| o.residual)
     }
 
-    /// `f_i = n_i ν_i + t_i` (N), `k × 3`.
+    /// `f_i = n_i ν_i + t_i` (N, object frame), `k × 3`: the force each
+    /// finger applies to the object.
     #[getter]
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
         rows3(py, self.inner.contacts().iter().map(|c| c.force.into()))
     }
 
-    /// `n_i` (N).
+    /// `n_i` (N), each contact's normal force, pushing along its inward
+    /// normal.
     #[getter]
     fn normal_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
         self.inner.normal_forces().into_pyarray(py)
     }
 
-    /// `t_i` (N), `k × 3`.
+    /// `t_i` (N, object frame), `k × 3`: each contact's tangential force,
+    /// perpendicular to its normal.
     #[getter]
     fn tangential_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
         rows3(
@@ -465,7 +469,10 @@ impl PyAllocation {
         Array1::from(v).into_pyarray(py)
     }
 
-    /// The fraction of each contact's friction limit in use, 0 to 1.
+    /// The fraction of each contact's friction limit in use, 0 to 1, the
+    /// limit reduced by the friction margin: `‖t‖ / ((1 − s) μ n)` for a
+    /// point contact, the elliptic ratio for a soft finger, 0 for a
+    /// frictionless contact or one that carries no load.
     #[getter]
     fn friction_usage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Real>> {
         let v: Vec<Real> = self
@@ -478,8 +485,12 @@ impl PyAllocation {
     }
 
     /// The verified certificate of an infeasible problem as `(angular,
-    /// linear)` (rad/s; m/s of the body point at the origin), else None. A
-    /// proof, not a predicted motion.
+    /// linear)`: ω (rad/s) and v (m/s) of the body point at the object
+    /// frame's origin, else None. Moving the object so, the load would put
+    /// in positive power that no admissible contact force can take out. A
+    /// proof, not a predicted motion; normalised so that `|v(c)|² + |ω L|²
+    /// = 1` at the contacts' centroid `c` with the problem's length scale
+    /// `L` (any positive multiple proves as much).
     #[getter]
     fn escape_twist<'py>(&self, py: Python<'py>) -> Option<(Vector<'py>, Vector<'py>)> {
         self.inner.certificate().map(|c| {

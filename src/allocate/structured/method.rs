@@ -18,8 +18,8 @@
 //! (Boyd and Wegbreit, *Fast computation of optimal contact forces*, IEEE
 //! T-RO 23(6), 2007, do the same for the force-optimisation problem): what
 //! remains is the coupling system in `(Δy, Δζ)`, at most
-//! [`MAX_COUPLING`]² (6×6 on the general path, up to 8×8 on the screw
-//! path), factored by nalgebra's fixed-size Cholesky. So an iteration costs
+//! [`MAX_COUPLING`]² (6×6 on the general path, 7×7 with `min_max_normal`'s
+//! bound; at most 7×7 on the screw path), factored by nalgebra's fixed-size Cholesky. So an iteration costs
 //! time linear in the number of blocks, with no allocation: every vector
 //! lives in one workspace sized once per solve (its storage kept between
 //! solves on a thread, `pool.rs`), row vectors in the four-lane chunks of
@@ -113,7 +113,9 @@ const REFINE_AGAIN: Real = 1e-4;
 /// Fraction of the distance to the cone boundary a step may go.
 const STEP_FRACTION: Real = 0.99;
 
-/// The largest coupling system: globals plus equalities.
+/// The largest coupling system: globals plus equalities (every formulation
+/// has at most 7; 8 is the force-closure program's one global and seven
+/// rows, should it ever come here).
 pub(crate) const MAX_COUPLING: usize = 8;
 
 /// A coupling matrix, row-major; the used part is the leading square.

@@ -124,8 +124,9 @@ def allocate_batch(
     Returns a dict of stacked arrays: ``forces`` and ``tangential_forces``
     ``(B, k, 3)``, ``normal_forces``, ``torsions``, ``friction_usage``
     ``(B, k)``, ``objective_value`` and ``residual`` ``(B,)``,
-    ``escape_twist`` ``(B, 6)`` (angular, linear; the certificate of an
-    infeasible grasp), ``iterations`` ``(B,)``, and ``status``, a list of
+    ``escape_twist`` ``(B, 6)`` (ω rad/s, then v m/s of the body point at
+    the origin; the certificate of an infeasible grasp, as
+    :attr:`Allocation.escape_twist`), ``iterations`` ``(B,)``, and ``status``, a list of
     ``B`` strings. Arrays are NaN where a grasp is not optimal (or, for the
     twist, not infeasible). An invalid grasp raises :class:`InputError`
     naming ``[b].contacts[i].field``.

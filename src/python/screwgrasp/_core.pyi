@@ -64,7 +64,8 @@ class Agent:
     an optional payload limit (Σ n ≤ max_total_normal_force, N) and joints:
     ``contact_jacobian`` (3k × m: contact point velocities per joint
     velocity, object frame), ``|Jᵀ f_a + joint_torque_bias| ≤
-    max_joint_torque`` (N·m, or N for prismatic joints). Its own errors name
+    max_joint_torque`` (N·m, or N for prismatic joints), with ``f_a`` the
+    forces (N) its contacts apply to the object, stacked in its order. Its own errors name
     fields relative to the agent (``contacts[1]``, ``contact_jacobian``); a
     :class:`Grasp` of agents names ``agents[a].field``."""
 
@@ -122,17 +123,25 @@ class Allocation:
     def forces(self) -> npt.NDArray[np.float64]:
         """(k, 3) N, applied by the fingers to the object."""
     @property
-    def normal_forces(self) -> npt.NDArray[np.float64]: ...
+    def normal_forces(self) -> npt.NDArray[np.float64]:
+        """(k,) N, each contact's push along its inward normal."""
     @property
-    def tangential_forces(self) -> npt.NDArray[np.float64]: ...
+    def tangential_forces(self) -> npt.NDArray[np.float64]:
+        """(k, 3) N, object frame, perpendicular to each normal."""
     @property
     def torsions(self) -> npt.NDArray[np.float64]:
         """N·m about the inward normal."""
     @property
-    def friction_usage(self) -> npt.NDArray[np.float64]: ...
+    def friction_usage(self) -> npt.NDArray[np.float64]:
+        """(k,) the fraction of each friction limit in use, 0 to 1, the limit
+        reduced by the friction margin ((1 - s) μ n)."""
     @property
     def escape_twist(self) -> Optional[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]:
-        """(ω rad/s, v(origin) m/s): the verified certificate of infeasibility."""
+        """(ω rad/s, v m/s of the body point at the origin): the verified
+        certificate of infeasibility. Moving so, the load would put in more
+        power than the admissible contact forces can take out: a proof, not a
+        predicted motion; normalised to |v(c)|² + |ω L|² = 1 at the contacts'
+        centroid c with the problem's length scale L."""
     @property
     def certificate(self) -> Optional[dict[str, Any]]:
         """The certificate's agent terms and the agent limits it leans on."""
@@ -172,8 +181,13 @@ class ReusableAllocator:
     ) -> None: ...
     def solve(self, wrench: Vec) -> Allocation: ...
 
-def force_closure(grasp: Grasp) -> tuple[bool, Optional[float]]: ...
-def min_friction_for_closure(grasp: Grasp) -> Optional[float]: ...
+def force_closure(grasp: Grasp) -> tuple[bool, Optional[float]]:
+    """(whether the grasp resists every wrench, the internal-force margin: in
+    (0, 1] for a closure grasp, in units of the mean normal force; None when
+    no internal force exists). Bounds and margins play no part."""
+def min_friction_for_closure(grasp: Grasp) -> Optional[float]:
+    """The least common μ above which the grasp is force closure (0 without
+    friction, None if no μ up to 1e4 closes it)."""
 def grasp_matrix(grasp: Grasp) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], int]:
     """(6 × columns normalised matrix, singular values, rank)."""
 
@@ -193,7 +207,9 @@ class Problem:
     @property
     def grasp(self) -> Grasp: ...
     @property
-    def wrench(self) -> npt.NDArray[np.float64]: ...
+    def wrench(self) -> npt.NDArray[np.float64]:
+        """(6,) the external wrench the world applies: force N ; torque N·m
+        about the object frame's origin."""
     @property
     def objective(self) -> str: ...
     @property
@@ -248,7 +264,10 @@ def rank(
     """As ``screwgrasp rank --json``: candidates best first."""
 
 def locate(problem: Problem) -> dict[str, Any]:
-    """As ``screwgrasp locate --json``."""
+    """As ``screwgrasp locate --json``: the third-contact candidates on the
+    axis of the Lie bracket of the first two contacts' normal lines (§3),
+    where it meets the problem's ``object``, with positions in m (object
+    frame) and, given a load, each candidate's allocation and the best."""
 
 def allocate_batch(
     positions: npt.NDArray[np.float64],
