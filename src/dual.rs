@@ -84,6 +84,21 @@ impl Dual {
         if !(c.abs() > DIVISION_RTOL * size) {
             return Err(DualDivisionError::ZeroRealPart { re: c, du: d });
         }
+        self.div_nonzero(divisor)
+    }
+
+    /// [`Dual::checked_div`] for a caller that has judged the divisor's real
+    /// part non-zero on its own scale. The relative test of `checked_div`
+    /// weighs `re` against `re + du`, which mixes units where the dual part
+    /// is a moment (a length times the real part's unit): the §4 expansion
+    /// of one grasp passed it in metres and failed it in millimetres.
+    /// Only an exact zero is refused here ([`DualDivisionError::ZeroRealPart`]),
+    /// and a quotient that is not finite ([`DualDivisionError::Overflow`]).
+    pub fn div_nonzero(self, divisor: Dual) -> Result<Dual, DualDivisionError> {
+        let Dual { re: c, du: d } = divisor;
+        if c == 0.0 || !c.is_finite() {
+            return Err(DualDivisionError::ZeroRealPart { re: c, du: d });
+        }
         let re = self.re / c;
         // (b c − a d)/c² written as (b − (a/c) d)/c: no c² to overflow.
         let du = (self.du - re * d) / c;

@@ -119,6 +119,54 @@ fn section4_refuses_coplanar_normals() {
 }
 
 #[test]
+fn section4_does_not_depend_on_the_length_unit() {
+    // A nearly planar tripod 10 m across (Re G = 2.3e-9 relative, above
+    // the cut-off), in metres and in millimetres: the multipliers' real
+    // parts (forces) are the same, their dual parts (couples) 1000 times
+    // larger. The dual division's own test weighed Re G against Du G, a
+    // length, and refused the millimetre copy.
+    let n = [
+        Vector3::new(
+            -0.894_427_190_999_915_9,
+            0.447_213_595_499_957_9,
+            2.683_281_573e-9,
+        ),
+        Vector3::new(0.065_509_118_696_216_02, -0.997_851_970_668_818_7, 0.0),
+        Vector3::new(0.828_283_144_220_807_2, 0.560_309_765_218_930_9, 0.0),
+    ];
+    let p = [
+        Vector3::new(10.0, 0.0, 0.0),
+        Vector3::new(-5.048_461_045_998_575, 8.632_093_666_488_737, 0.0),
+        Vector3::new(-4.902_608_213_406_994, -8.715_757_724_135_882, 0.0),
+    ];
+    let expand = |unit: Real| {
+        let lines = [0, 1, 2].map(|i| Screw::line(p[i] * unit, UnitVector3::new_normalize(n[i])));
+        let w = Screw::new(
+            Vector3::new(0.0, 0.0, -9.81),
+            Vector3::new(0.0, 0.02 * unit, 0.0),
+        );
+        let f = expand_wrench(&w, &lines).unwrap_or_else(|e| panic!("unit {unit}: {e}"));
+        let back: Screw = (0..3).map(|i| lines[i].scale_dual(f[i])).sum();
+        // The terms' own size: the couples are 1e19 (the basis is nearly
+        // singular), so the sum cancels them to rounding of that.
+        let size: Real = f
+            .iter()
+            .map(|d| d.du.abs() + d.re.abs() * 10.0 * unit)
+            .sum();
+        assert_close_screw(&back, &w, size, 1e-13, "expansion");
+        f
+    };
+    let (m, mm) = (expand(1.0), expand(1000.0));
+    for (a, b) in m.iter().zip(&mm) {
+        assert!((a.re - b.re).abs() <= 1e-9 * a.re.abs(), "{a} against {b}");
+        assert!(
+            (a.du * 1000.0 - b.du).abs() <= 1e-9 * b.du.abs(),
+            "{a} against {b}"
+        );
+    }
+}
+
+#[test]
 fn section5_basis_is_biorthogonal() {
     let mut r = rng(50);
     for _ in 0..CONFIGS {
@@ -292,13 +340,16 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
             total += Screw::force_at(f, p[i]);
             assert!(a.tangential_forces[i].dot(&n[i]).abs() <= 1e-12 * fmax);
             match a.friction_usage[i] {
-                Some(u) => assert_close(
-                    u,
-                    a.tangential_forces[i].norm() / (mu * a.normal_forces[i]),
-                    u,
-                    1e-12,
-                    "usage",
-                ),
+                Some(u) => {
+                    assert!(a.normal_forces[i] > 0.0, "usage {u} of a pulling finger");
+                    assert_close(
+                        u,
+                        a.tangential_forces[i].norm() / (mu * a.normal_forces[i]),
+                        u,
+                        1e-12,
+                        "usage",
+                    )
+                }
                 None => assert!(a.normal_forces[i] <= 0.0),
             }
         }
@@ -311,6 +362,19 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
             "normal sum",
         );
     }
+    // A finger that must pull with no tangential force to carry: its usage
+    // is none (it read 0, as if the finger were idle).
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let contacts = axes.map(|e| Contact::point(e, -e, 0.5).unwrap());
+    let pull = Wrench::new(Vector3::new(-1.0, 0.0, 0.0), Vector3::zeros());
+    let a = analytic_allocation(&contacts, &pull, 0.0).unwrap();
+    assert!(
+        (a.normal_forces[0] + 1.0).abs() < 1e-12,
+        "{:?}",
+        a.normal_forces
+    );
+    assert_eq!(a.tangential_forces[0], Vector3::zeros());
+    assert_eq!(a.friction_usage[0], None);
 }
 
 /// Independent surface tests: the implicit function is 0 on the surface,

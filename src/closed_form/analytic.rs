@@ -23,9 +23,10 @@ pub enum AnalyticError {
     /// The §5 basis does not exist.
     #[error("{0}")]
     Basis(FrictionBasisError),
-    /// The §4 expansion does not exist (`Re G` vanishes). The basis check
-    /// refuses coplanar normals first, so this is reached only where the
-    /// two tests' thresholds disagree.
+    /// The §4 expansion does not exist (`Re G` vanishes, or the
+    /// multipliers overflow). The basis check refuses coplanar normals
+    /// first, so this is reached only where the two tests' thresholds
+    /// disagree.
     #[error("{0}")]
     Expansion(ExpansionError),
 }
@@ -35,7 +36,10 @@ impl AnalyticError {
     pub fn code(&self) -> &'static str {
         match self {
             AnalyticError::Basis(e) => e.code(),
-            AnalyticError::Expansion(_) => "coplanar_normals",
+            AnalyticError::Expansion(ExpansionError::DependentResultants { .. }) => {
+                "coplanar_normals"
+            }
+            AnalyticError::Expansion(ExpansionError::Overflow) => "overflow",
         }
     }
 }
@@ -80,13 +84,18 @@ pub fn analytic_allocation(
     let normal_forces = dual_multipliers.map(|f| f.re);
     let w_t = w - (0..3).map(|i| lines[i] * normal_forces[i]).sum::<Screw>();
     let tangential_forces = basis.friction_forces(&w_t);
+    // A finger that would have to pull has no usage, even with no
+    // tangential force to carry (the model's ratio reads 0 for that).
     let friction_usage: [Option<Real>; 3] = std::array::from_fn(|i| {
-        contacts[i].model.friction_usage(
-            normal_forces[i],
-            tangential_forces[i].norm(),
-            0.0,
-            friction_margin,
-        )
+        contacts[i]
+            .model
+            .friction_usage(
+                normal_forces[i],
+                tangential_forces[i].norm(),
+                0.0,
+                friction_margin,
+            )
+            .filter(|_| normal_forces[i] > 0.0)
     });
     Ok(AnalyticAllocation {
         dual_multipliers,

@@ -16,7 +16,7 @@
 //! Sign (the crate root's reading of the paper): the paper expands the wrench the contacts must supply;
 //! for an external wrench `w_ext` applied by the world, pass `W = −w_ext`.
 
-use crate::dual::Dual;
+use crate::dual::{Dual, DualDivisionError};
 use crate::math::Real;
 use crate::screw::Screw;
 
@@ -43,6 +43,10 @@ pub enum ExpansionError {
         /// `|Re(G)| / (|ω1| |ω2| |ω3|)`, compared with [`EXPANSION_RTOL`].
         relative: Real,
     },
+    /// The multipliers are not finite numbers (inputs near the largest
+    /// floating-point values).
+    #[error("the dual multipliers overflow")]
+    Overflow,
 }
 
 /// Eq. 9: the dual multipliers `[f̂1, f̂2, f̂3]` with `w = Σ f̂_i basis[i]`.
@@ -81,8 +85,14 @@ pub fn expand_wrench(w: &Screw, basis: &[Screw; 3]) -> Result<[Dual; 3], Expansi
         Screw::triple(w, f1, f2),
     ];
     let mut out = [Dual::ZERO; 3];
+    // `Re G` was judged non-zero on its own, unit-free, scale above; the
+    // dual part of `G` is a moment, so `checked_div`'s test would weigh a
+    // length against it (see `Dual::div_nonzero`).
     for (o, num) in out.iter_mut().zip(numerators) {
-        *o = num.checked_div(g).map_err(|_| dependent())?;
+        *o = num.div_nonzero(g).map_err(|e| match e {
+            DualDivisionError::ZeroRealPart { .. } => dependent(),
+            DualDivisionError::Overflow => ExpansionError::Overflow,
+        })?;
     }
     Ok(out)
 }
