@@ -1623,3 +1623,21 @@ fn a_full_disk_is_not_the_inputs_fault() {
     let r = run(&["generate", "--count", "3", &s(&nowhere)]);
     assert_eq!(r.code, 2, "{}", r.stderr);
 }
+
+#[cfg(unix)]
+#[test]
+fn report_names_a_problem_file_it_cannot_read() {
+    // "Every file of DIR": a broken `*.json` link was left out unseen.
+    let dir = tempfile::tempdir().unwrap();
+    let problems = dir.path().join("problems");
+    std::fs::create_dir(&problems).unwrap();
+    std::fs::copy("problems/tripod_sphere.json", problems.join("a.json")).unwrap();
+    std::os::unix::fs::symlink(dir.path().join("gone"), problems.join("b.json")).unwrap();
+    let (p, out) = (
+        problems.display().to_string(),
+        dir.path().join("out").display().to_string(),
+    );
+    let r = run(&["report", "--problems", &p, "--out", &out, "--repeat", "1"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("b.json: no such file"), "{}", r.stderr);
+}

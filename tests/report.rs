@@ -251,8 +251,18 @@ fn odd_file_and_problem_names_stay_text_and_links_in_the_markdown() {
         "<script>alert(1)</script> & [click](javascript:alert(2)) ![t](http://example.com/t.png) x\\]"
             .into();
     std::fs::write(problems.join("a b?.json"), v.to_string()).unwrap();
+    // Line breaks in a name and a file name: they split a table row and
+    // put a heading and a table of their own into the document.
+    v["name"] = "two\n\n# Injected heading\n| a | b |\r\nlines".into();
+    std::fs::write(problems.join("n\nl.json"), v.to_string()).unwrap();
     let out = dir.path().join("report");
     let md = report(&problems, &out, "1");
+    assert!(!md.lines().any(|l| l.starts_with("# Injected")), "{md}");
+    assert!(!md.lines().any(|l| l.starts_with("| a | b |")), "{md}");
+    assert!(
+        md.contains("# Injected heading"),
+        "the name is still there: {md}"
+    );
     assert!(!md.contains("<script"), "{md}");
     assert!(
         md.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp;"),

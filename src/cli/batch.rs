@@ -16,7 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use screwgrasp::problem::{JsonLines, LineStatus, MAX_FILE_BYTES, Problem, solution_line};
 
-use super::{Exit, Failure, shown};
+use super::{Exit, Failure, json_files, shown};
 
 /// Problems solved (in parallel) and written per chunk.
 const CHUNK: usize = 256;
@@ -220,23 +220,6 @@ impl Item {
             Item::Broken { file, line, .. } => (file.clone(), *line),
         }
     }
-}
-
-/// The `*.json` files of a directory (broken links among them), sorted by
-/// name.
-fn json_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| e.to_string())?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        // A broken link is listed (its line says it cannot be read), not
-        // dropped unseen; a directory, a FIFO or a socket is not a file.
-        .filter(|p| {
-            (p.is_file() || (p.is_symlink() && !p.exists()))
-                && p.extension().is_some_and(|x| x == "json")
-        })
-        .collect();
-    files.sort();
-    Ok(files)
 }
 
 /// The items of every input, lazily for `.jsonl` files.

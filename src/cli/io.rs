@@ -3,6 +3,7 @@
 
 use std::fmt;
 use std::io::{self, Write};
+use std::path::{Path, PathBuf};
 
 use screwgrasp::problem::{FileError, Problem};
 
@@ -156,4 +157,21 @@ pub fn one_line(message: &str) -> String {
 /// A path argument as shown in messages.
 pub fn shown(p: &std::path::Path) -> String {
     p.display().to_string()
+}
+
+/// The `*.json` files of a directory (broken links among them, so that a
+/// command says it cannot read one rather than leave it out unseen),
+/// sorted by name.
+pub fn json_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| e.to_string())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        // A directory, a FIFO or a socket is not a file.
+        .filter(|p| {
+            (p.is_file() || (p.is_symlink() && !p.exists()))
+                && p.extension().is_some_and(|x| x == "json")
+        })
+        .collect();
+    files.sort();
+    Ok(files)
 }

@@ -16,4 +16,4 @@ mod validate;
 
 pub use app::{Cli, run};
 pub use args::{EngineArg, ObjectiveArg, PathArg};
-pub use io::{Exit, Failure, Out, one_line, read_problem, shown};
+pub use io::{Exit, Failure, Out, json_files, one_line, read_problem, shown};

@@ -9,7 +9,7 @@ use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{ContactModel, Real};
 
 use super::super::bench::{Timing, time_problem};
-use super::super::{Exit, Failure, shown};
+use super::super::{Exit, Failure, json_files, shown};
 use super::doc::{self, Block};
 use super::{figures, measure};
 
@@ -135,12 +135,7 @@ impl Writer {
 }
 
 fn problem_files(dir: &Path) -> Result<Vec<PathBuf>, Failure> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| Failure::Input(format!("{}: {e}", shown(dir))))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
+    let files = json_files(dir).map_err(|e| Failure::Input(format!("{}: {e}", shown(dir))))?;
     if files.is_empty() {
         return Err(Failure::Input(format!(
             "{}: no *.json problem files",

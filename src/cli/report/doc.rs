@@ -32,14 +32,17 @@ fn esc(s: &str) -> String {
 /// raw (a problem named `<script>…` ran in a viewer of `report.md`), and
 /// the backslash, brackets and backquote, so that no link, image or code
 /// span can form (a name `[x](javascript:…)` made a live link). Both
-/// render as the characters they stand for.
+/// render as the characters they stand for. A line break or other control
+/// character becomes a space, so that text stays on its line: a name with
+/// a newline split its table row and put a heading of its own in the
+/// document.
 fn md(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in esc(s).chars() {
         if matches!(c, '\\' | '[' | ']' | '`') {
             out.push('\\');
         }
-        out.push(c);
+        out.push(if c.is_control() { ' ' } else { c });
     }
     out
 }
