@@ -8,8 +8,8 @@ mod common;
 use common::*;
 use rand::Rng;
 use screwgrasp::allocate::{
-    AllocateError, Engine, Objective, Path, PathChoice, Settings, Status, Task, allocate,
-    force_closure, min_friction_for_closure,
+    AllocateError, ContactForce, Engine, Objective, Path, PathChoice, Settings, Status, Task,
+    allocate, check_forces, force_closure, min_friction_for_closure,
 };
 use screwgrasp::random::{ModelMix, RandomSpec, ShapeKind, random_problem};
 use screwgrasp::{Contact, Grasp, Isometry3, Real, Screw, Vector3, Wrench};
@@ -49,6 +49,27 @@ fn random_grasps_pass_the_independent_check() {
                         );
                         assert_answer(&p.grasp, &p.external, &task, &a, false, &what);
                         counts[usize::from(!a.is_optimal())] += 1;
+                        // The forces alone, split again by `ContactForce::at`
+                        // (as forces from a simulator would be), pass the
+                        // library's check; half of them do not.
+                        if let Status::Optimal(o) = &a.status {
+                            let again = |scale: Real| -> Vec<ContactForce> {
+                                p.grasp
+                                    .contacts()
+                                    .iter()
+                                    .zip(&o.contacts)
+                                    .map(|(c, x)| {
+                                        ContactForce::at(c, x.force * scale, x.torsion, margin)
+                                    })
+                                    .collect()
+                            };
+                            let check = check_forces(&p.grasp, &p.external, margin, &again(1.0));
+                            assert!(check.passes(), "{what}: {check:?}");
+                            if p.external.force.norm() > 0.0 {
+                                let half = check_forces(&p.grasp, &p.external, margin, &again(0.5));
+                                assert!(!half.passes(), "{what}: {half:?}");
+                            }
+                        }
                     }
                 }
             }

@@ -1641,3 +1641,54 @@ fn report_names_a_problem_file_it_cannot_read() {
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("b.json: no such file"), "{}", r.stderr);
 }
+
+#[test]
+fn check_judges_a_solution_file() {
+    // `solve --json`'s own forces hold; the same forces at 99 % do not (1 %
+    // of the load unbalanced); a malformed solution is exit 2 naming the
+    // field.
+    let dir = tempfile::tempdir().unwrap();
+    let problem = "problems/two_link_pinch.json";
+    let solved = run(&["solve", problem, "--json"]);
+    assert_eq!(solved.code, 0, "{}", solved.stderr);
+    let mut v: serde_json::Value = serde_json::from_str(&solved.stdout).unwrap();
+    let write = |name: &str, v: &serde_json::Value| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, v.to_string()).unwrap();
+        path.display().to_string()
+    };
+    let ok = write("ok.json", &v);
+    let r = run(&["check", problem, &ok, "--json"]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    let c: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(c["passes"], true);
+    assert!(c["residual"].as_f64().unwrap() <= 1e-12, "{c}");
+    for contact in v["contacts"].as_array_mut().unwrap() {
+        for x in contact["force"].as_array_mut().unwrap() {
+            *x = (x.as_f64().unwrap() * 0.99).into();
+        }
+    }
+    let short = write("short.json", &v);
+    let r = run(&["check", problem, &short]);
+    assert_eq!(r.code, 1, "{}{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("the forces do not hold"), "{}", r.stdout);
+    v["contacts"][1]["force"] = serde_json::json!([0.0, 0.0, "x"]);
+    let bad = write("bad.json", &v);
+    let r = run(&["check", problem, &bad]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("bad.json: contacts[1].force[2]: expected a number"),
+        "{}",
+        r.stderr
+    );
+    v["contacts"] = serde_json::json!([]);
+    let empty = write("empty.json", &v);
+    let r = run(&["check", problem, &empty]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("contacts: must have 2 entries, found 0"),
+        "{}",
+        r.stderr
+    );
+}

@@ -1,5 +1,6 @@
 //! The README's command examples, run: every `$ screwgrasp …` line of a
-//! ```text block is run (in a scratch directory that sees `problems/`),
+//! ```text block is run (in a scratch directory that sees `problems/`;
+//! a trailing `> FILE` writes its stdout there for the block's next lines),
 //! and what follows it in the block is compared with what it prints
 //! (stdout, then stderr), by the rules of `common/golden.rs`: numbers to
 //! 1e-6, `...` for lines left out, `[..]` for anything; timings, iteration
@@ -101,18 +102,28 @@ fn every_command_example_of_the_readme_prints_what_it_shows() {
         // Each block in its own directory: a block's commands build on each other.
         let (_keep, cwd) = scratch();
         for ex in block {
-            let args: Vec<String> = ex.args.iter().flat_map(|a| expand(a, &cwd)).collect();
+            let mut args: Vec<String> = ex.args.iter().flat_map(|a| expand(a, &cwd)).collect();
+            // `> FILE` at the end: stdout goes to the file (for the next
+            // command of the block), and only stderr is shown.
+            let redirect = args.iter().position(|a| a == ">").map(|i| {
+                let file = args.get(i + 1).cloned().unwrap_or_default();
+                args.truncate(i);
+                cwd.join(file)
+            });
             let out = Command::cargo_bin("screwgrasp")
                 .unwrap()
                 .args(&args)
                 .current_dir(&cwd)
                 .output()
                 .unwrap();
-            let actual = format!(
-                "{}{}",
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
+            let stdout = match &redirect {
+                Some(file) => {
+                    std::fs::write(file, &out.stdout).unwrap();
+                    String::new()
+                }
+                None => String::from_utf8_lossy(&out.stdout).into_owned(),
+            };
+            let actual = format!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
             if let Err(diff) = compare_text(&mask(&ex.expected), &mask(&actual)) {
                 wrong.push(format!(
                     "README.md line {}: screwgrasp {}\n{diff}",

@@ -7,6 +7,7 @@ use std::time::Duration;
 use super::settings::Objective;
 use crate::agent::AgentLimit;
 use crate::closed_form::FrictionBasisError;
+use crate::contact::Contact;
 use crate::error::InputError;
 use crate::math::{Real, Vector3};
 use crate::spatial::Twist;
@@ -37,6 +38,39 @@ impl ContactForce {
         torsion: 0.0,
         friction_usage: 0.0,
     };
+
+    /// The force `force` (N, object frame, applied by the finger to the
+    /// object) and torsion `torsion` (N·m about the inward normal) at
+    /// `contact`, split into its normal and tangential parts, with the
+    /// friction usage under `friction_margin` (1 where the ratio is
+    /// unbounded: a tangential force without a normal one, or without
+    /// friction). For forces that come from elsewhere (a simulator, another
+    /// solver) to go to [`crate::allocate::check_forces`].
+    pub fn at(
+        contact: &Contact,
+        force: Vector3,
+        torsion: Real,
+        friction_margin: Real,
+    ) -> ContactForce {
+        let nu = contact.normal.into_inner();
+        let normal_force = force.dot(&nu);
+        let tangential_force = force - nu * normal_force;
+        ContactForce {
+            force,
+            normal_force,
+            tangential_force,
+            torsion,
+            friction_usage: contact
+                .model
+                .friction_usage(
+                    normal_force,
+                    tangential_force.norm(),
+                    torsion,
+                    friction_margin,
+                )
+                .unwrap_or(1.0),
+        }
+    }
 }
 
 /// One agent at an optimum, recomputed from the returned SI forces.

@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 
 use super::io::{Exit, Failure};
-use super::{analyze, batch, bench, generate, locate, rank, report, solve, validate};
+use super::{analyze, batch, bench, check, generate, locate, rank, report, solve, validate};
 
 /// Grasp force allocation: the contact forces that hold an object with the
 /// least squeezing, inside every friction cone.
@@ -28,6 +28,7 @@ enum Command {
     Rank(rank::Args),
     Batch(batch::Args),
     Bench(bench::Args),
+    Check(check::Args),
     Validate(validate::Args),
     Generate(generate::Args),
     Report(report::Args),
@@ -42,6 +43,7 @@ pub fn run(cli: Cli) -> Result<Exit, Failure> {
         Command::Rank(a) => rank::run(a),
         Command::Batch(a) => batch::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Check(a) => check::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Generate(a) => generate::run(a),
         Command::Report(a) => report::run(a),

@@ -16,13 +16,15 @@ pub enum Exit {
     SolverFailure,
     /// Invalid input in a command that reports per item (validate, batch): 2.
     InvalidInput,
+    /// `check`: the forces do not hold (1, as `cmp` says "they differ").
+    Rejected,
 }
 
 impl From<Exit> for std::process::ExitCode {
     fn from(e: Exit) -> std::process::ExitCode {
         std::process::ExitCode::from(match e {
             Exit::Done => 0,
-            Exit::SolverFailure => 1,
+            Exit::SolverFailure | Exit::Rejected => 1,
             Exit::InvalidInput => 2,
         })
     }
@@ -35,6 +37,7 @@ impl Exit {
         match (self, other) {
             (InvalidInput, _) | (_, InvalidInput) => InvalidInput,
             (SolverFailure, _) | (_, SolverFailure) => SolverFailure,
+            (Rejected, _) | (_, Rejected) => Rejected,
             _ => Done,
         }
     }

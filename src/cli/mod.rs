@@ -5,6 +5,7 @@ mod app;
 mod args;
 mod batch;
 mod bench;
+mod check;
 mod generate;
 mod io;
 mod locate;

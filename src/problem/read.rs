@@ -27,7 +27,9 @@ use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemEr
 use crate::agent::{Agent, JointModel, agent_problems};
 use crate::allocate::{Disturbance, Objective, Task};
 use crate::contact::{Contact, ContactModel, unit_normal};
-use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
+use crate::error::{
+    InputError, InputErrorKind, RotationFault, check_magnitude, check_magnitude3, join_path,
+};
 use crate::grasp::Grasp;
 use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3};
 use crate::shape::{Shape, proper_rotation};
@@ -826,35 +828,7 @@ impl Problem {
     /// skipped, as RFC 8259 allows; lines and columns in errors are then
     /// those an editor shows.
     pub fn from_json(text: &str) -> Result<Problem, ProblemError> {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut de = serde_json::Deserializer::from_str(text);
-        BUDGET.with(|b| b.set(MAX_VALUES));
-        let doc: Value = match serde_path_to_error::deserialize(&mut de) {
-            Ok(Strict(doc)) => doc,
-            Err(err) => {
-                // `?` is serde's name for a key not yet read (`{not json`
-                // once said "?: key must be a string"): the object's path.
-                let full = err.path().to_string();
-                let known = full.strip_suffix(".?").unwrap_or(&full);
-                let path = short_path(known.to_string());
-                let inner = err.into_inner();
-                return Err(ProblemError::Syntax {
-                    line: inner.line(),
-                    column: inner.column(),
-                    path: (path != "." && path != "?").then_some(path),
-                    message: bare_message(&inner),
-                });
-            }
-        };
-        if let Err(e) = de.end() {
-            return Err(ProblemError::Syntax {
-                line: e.line(),
-                column: e.column(),
-                path: None,
-                message: bare_message(&e),
-            });
-        }
-        problem(&doc)
+        problem(&document(text)?)
     }
 
     /// Reads a problem file, refusing directories and files larger than
@@ -866,6 +840,96 @@ impl Problem {
         };
         let text = read_limited(path).map_err(|e| wrap(ProblemError::Io(e)))?;
         Problem::from_json(&text).map_err(wrap)
+    }
+}
+
+/// The JSON document of a problem or solution file: at most
+/// [`MAX_VALUES`] values, strict about numbers, a leading byte-order mark
+/// dropped, nothing after it; a syntax error says where.
+fn document(text: &str) -> Result<Value, ProblemError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut de = serde_json::Deserializer::from_str(text);
+    BUDGET.with(|b| b.set(MAX_VALUES));
+    let doc: Value = match serde_path_to_error::deserialize(&mut de) {
+        Ok(Strict(doc)) => doc,
+        Err(err) => {
+            // `?` is serde's name for a key not yet read (`{not json`
+            // once said "?: key must be a string"): the object's path.
+            let full = err.path().to_string();
+            let known = full.strip_suffix(".?").unwrap_or(&full);
+            let path = short_path(known.to_string());
+            let inner = err.into_inner();
+            return Err(ProblemError::Syntax {
+                line: inner.line(),
+                column: inner.column(),
+                path: (path != "." && path != "?").then_some(path),
+                message: bare_message(&inner),
+            });
+        }
+    };
+    if let Err(e) = de.end() {
+        return Err(ProblemError::Syntax {
+            line: e.line(),
+            column: e.column(),
+            path: None,
+            message: bare_message(&e),
+        });
+    }
+    Ok(doc)
+}
+
+/// The contact forces of a solution (the format's `contacts[i].force`, N,
+/// and `contacts[i].torsion`, N·m, default 0), as `solve --json` writes
+/// them or another solver might, for `contacts` contacts; other fields are
+/// not read. Every missing or malformed field is an error naming it.
+pub fn contact_forces_from_json(
+    text: &str,
+    contacts: usize,
+) -> Result<Vec<(Vector3, Real)>, ProblemError> {
+    let doc = document(text)?;
+    let mut walk = Walk::default();
+    let forces = (|| {
+        let Value::Object(map) = &doc else {
+            return walk.wrong_type(&doc, "", "a JSON object (a solution)");
+        };
+        let list = walk.required(map.get("contacts"), "contacts")?;
+        let Value::Array(items) = list else {
+            return walk.wrong_type(list, "contacts", "an array of contact forces");
+        };
+        if items.len() != contacts {
+            return walk.fail(
+                "contacts",
+                InputErrorKind::WrongLength {
+                    expected: contacts,
+                    found: items.len(),
+                },
+            );
+        }
+        let mut out = Vec::with_capacity(contacts);
+        for (i, item) in items.iter().enumerate() {
+            let path = format!("contacts[{i}]");
+            let Value::Object(c) = item else {
+                walk.wrong_type::<()>(item, &path, "an object");
+                continue;
+            };
+            let force_path = format!("{path}.force");
+            let force = walk.required_vec3(c.get("force"), &force_path);
+            let force =
+                force.and_then(|f| walk.take("", check_magnitude3(&force_path, &f).map(|_| f)));
+            let torsion_path = format!("{path}.torsion");
+            let torsion = walk
+                .opt_number(c.get("torsion"), &torsion_path)
+                .map(|t| t.unwrap_or(0.0))
+                .and_then(|t| walk.take("", check_magnitude(&torsion_path, t).map(|_| t)));
+            if let (Some(f), Some(t)) = (force, torsion) {
+                out.push((f, t));
+            }
+        }
+        Some(out)
+    })();
+    match forces {
+        Some(f) if walk.errors.is_empty() => Ok(f),
+        _ => Err(ProblemError::Fields(walk.errors)),
     }
 }
 

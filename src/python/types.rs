@@ -12,11 +12,11 @@ use super::convert::{
 };
 use crate::agent::{Agent, JointModel};
 use crate::allocate::{
-    Allocation, ReusableAllocator, Settings, Status, allocate, force_closure,
-    min_friction_for_closure,
+    Allocation, ContactForce, ReusableAllocator, Settings, Status, allocate, check_forces,
+    force_closure, min_friction_for_closure,
 };
 use crate::contact::{Contact, ContactModel};
-use crate::error::{InputError, InputErrorKind};
+use crate::error::{InputError, InputErrorKind, check_magnitude, check_magnitude3};
 use crate::grasp::Grasp;
 use crate::math::Real;
 use crate::problem::{AnalysisOut, LocateOut, Problem, SolutionOut};
@@ -668,6 +668,70 @@ impl PyReusable {
     }
 }
 
+/// Checks contact forces from anywhere (MuJoCo's, another solver's) as
+/// every answer of `allocate` is checked: `forces` is `k × 3` (N, object
+/// frame, applied by each finger to the object), `torsions` `k` numbers
+/// (N·m about each inward normal; default none), `wrench` the world's
+/// (force N ; torque N·m about the origin). Returns a dict: `passes` (within
+/// the allocator's own tolerances), `residual` (the largest component of
+/// `Σ w_i + w_ext`, N or N·m), the relative `equilibrium`, `cone` (cone,
+/// bound and tangency) and `agents` violations, and the `force_scale` (N)
+/// and `length_scale` (m) they are relative to.
+#[pyfunction]
+#[pyo3(name = "check_forces", signature = (grasp, wrench, forces, torsions = None, friction_margin = 0.0))]
+fn py_check_forces<'py>(
+    py: Python<'py>,
+    grasp: &PyGrasp,
+    #[pyo3(from_py_with = wrench_arg)] wrench: Vec<Real>,
+    forces: Bound<'py, PyAny>,
+    torsions: Option<Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = super::convert::friction_margin_arg)] friction_margin: Real,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = &grasp.inner;
+    let w = super::convert::wrench(&wrench, "external_wrench")?;
+    task("min_normal_sum", friction_margin)?;
+    let k = g.len();
+    let rows = matrix(&forces, "forces")?;
+    let torsions = match &torsions {
+        Some(t) => super::convert::floats(t, "torsions")?,
+        None => vec![0.0; k],
+    };
+    let wrong = |field: &str, expected: usize, found: usize| {
+        input_error(&InputError::new(
+            field,
+            InputErrorKind::WrongLength { expected, found },
+        ))
+    };
+    if rows.len() != k {
+        return Err(wrong("forces", k, rows.len()));
+    }
+    if torsions.len() != k {
+        return Err(wrong("torsions", k, torsions.len()));
+    }
+    let mut contact_forces = Vec::with_capacity(k);
+    for (i, (row, (c, &tau))) in rows
+        .iter()
+        .zip(g.contacts().iter().zip(&torsions))
+        .enumerate()
+    {
+        let field = format!("forces[{i}]");
+        let f = vec3(row, &field)?;
+        check_magnitude3(&field, &f).map_err(|e| input_error(&e))?;
+        check_magnitude(&format!("torsions[{i}]"), tau).map_err(|e| input_error(&e))?;
+        contact_forces.push(ContactForce::at(c, f, tau, friction_margin));
+    }
+    let check = check_forces(g, &w, friction_margin, &contact_forces);
+    let d = PyDict::new(py);
+    d.set_item("passes", check.passes())?;
+    d.set_item("residual", check.residual)?;
+    d.set_item("equilibrium", check.equilibrium)?;
+    d.set_item("cone", check.cone)?;
+    d.set_item("agents", check.agents)?;
+    d.set_item("force_scale", check.force_scale)?;
+    d.set_item("length_scale", check.length_scale)?;
+    Ok(d)
+}
+
 /// Force closure: `(is_force_closure, margin)` (the internal-force margin,
 /// None when not closed).
 #[pyfunction]
@@ -857,6 +921,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyReusable>()?;
     m.add_class::<PyProblem>()?;
     m.add_function(wrap_pyfunction!(py_allocate, m)?)?;
+    m.add_function(wrap_pyfunction!(py_check_forces, m)?)?;
     m.add_function(wrap_pyfunction!(py_force_closure, m)?)?;
     m.add_function(wrap_pyfunction!(py_min_friction, m)?)?;
     m.add_function(wrap_pyfunction!(py_grasp_matrix, m)?)?;

@@ -477,3 +477,34 @@ def test_numbers_of_the_wrong_type_are_input_errors_naming_the_field():
     assert sg.allocate(grasp, W, friction_margin=np.float64(0.1)).status == "optimal"
     assert sg.allocate(grasp, W, friction_margin=0).status == "optimal"
     assert sg.worst_case(grasp, W, force_half_widths=np.array([0.1, 0, 0]), wrenches=None)["status"] == "optimal"
+
+
+def test_check_forces_judges_forces_from_anywhere():
+    # The allocator's own answer passes; the same forces scaled, turned out
+    # of their cones or given for the wrong contacts do not; bad arrays are
+    # input errors naming the field.
+    p = sg.read_problem(str(ROOT / "problems" / "tripod_sphere.json"))
+    a = sg.allocate(p.grasp, p.wrench)
+    ok = sg.check_forces(p.grasp, p.wrench, a.forces, a.torsions)
+    assert ok["passes"] and ok["residual"] <= 1e-12 and ok["cone"] <= 1e-12
+    short = sg.check_forces(p.grasp, p.wrench, 0.9 * a.forces)
+    # Independent: 10 % of the forces is missing from the balance.
+    assert not short["passes"]
+    assert short["residual"] == pytest.approx(np.abs(0.1 * a.forces.sum(axis=0)).max(), rel=1e-9)
+    # Every contact uses all its friction at the optimum: more tangential
+    # force (the same normal force) leaves the cone.
+    n = np.array([c.normal for c in p.grasp.contacts])
+    t = a.forces - a.normal_forces[:, None] * n
+    slip = sg.check_forces(p.grasp, p.wrench, a.normal_forces[:, None] * n + 1.5 * t)
+    assert not slip["passes"] and slip["cone"] > 0.1
+    cases = [
+        (lambda: sg.check_forces(p.grasp, p.wrench, a.forces[:2]), ("forces", "WrongLength")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, a.forces[:, :2]), ("forces[0]", "WrongLength")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, np.where(np.eye(3, dtype=bool), np.nan, a.forces)), ("forces[0][0]", "Magnitude")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, a.forces, [0, 0]), ("torsions", "WrongLength")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, "abc"), ("forces", "WrongType")),
+    ]
+    for f, expected in cases:
+        with pytest.raises(sg.InputError) as e:
+            f()
+        assert (e.value.field, e.value.kind) == expected
