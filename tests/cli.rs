@@ -1692,3 +1692,49 @@ fn check_judges_a_solution_file() {
         r.stderr
     );
 }
+
+#[test]
+fn solve_overrides_the_friction_margin_and_iterations() {
+    // --friction-margin 0.2 answers as the file with that margin written in
+    // it does; out of [0, 1) it is a usage error naming the flag.
+    let dir = tempfile::tempdir().unwrap();
+    let mut v = bundled_tripod();
+    v["friction_margin"] = 0.2.into();
+    let with = dir.path().join("with.json");
+    std::fs::write(&with, v.to_string()).unwrap();
+    let value = |r: &Run| -> f64 {
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        s["objective_value"].as_f64().unwrap()
+    };
+    let flag = value(&run(&[
+        "solve",
+        "problems/tripod_sphere.json",
+        "--json",
+        "--friction-margin",
+        "0.2",
+        "--max-iterations",
+        "50",
+    ]));
+    let file = value(&run(&["solve", &with.display().to_string(), "--json"]));
+    let none = value(&run(&["solve", "problems/tripod_sphere.json", "--json"]));
+    assert!(
+        (flag - file).abs() <= 1e-9 * file && flag > none * 1.05,
+        "{flag} {file} {none}"
+    );
+    for bad in ["1.5", "-0.1", "NaN"] {
+        let r = run(&[
+            "solve",
+            "problems/tripod_sphere.json",
+            "--friction-margin",
+            bad,
+        ]);
+        assert_eq!(r.code, 2, "{bad}: {}", r.stderr);
+        assert!(
+            r.stderr.starts_with("screwgrasp: --friction-margin: "),
+            "{}",
+            r.stderr
+        );
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    }
+}

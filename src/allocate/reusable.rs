@@ -256,10 +256,11 @@ impl ReusableAllocator {
         Ok(a)
     }
 
-    /// Replaces the contact data. Returns `true` when the kept solver can
-    /// take the new grasp's program (same structure: models, which bounds
-    /// exist, objective; only values changed) and `false` when it will be
-    /// rebuilt at the next solve. The screened support is dropped either
+    /// Replaces the contact data. Returns `true` when a kept clarabel
+    /// solver can take the new grasp's program (same structure: models,
+    /// which bounds exist, objective; only values changed) and `false` when
+    /// there is none (the structured method keeps only its warm start) or
+    /// it will be rebuilt at the next solve. The screened support is dropped either
     /// way; the warm start is kept (a program of another structure ignores
     /// it).
     pub fn update_grasp(&mut self, grasp: Grasp) -> Result<bool, AllocateError> {

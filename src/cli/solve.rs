@@ -27,6 +27,13 @@ pub struct Args {
     /// Which solver to use.
     #[arg(long, value_enum, default_value = "auto")]
     engine: EngineArg,
+    /// Override the file's friction margin s, in [0, 1): every friction
+    /// limit is used at (1 - s) of its value.
+    #[arg(long, allow_negative_numbers = true)]
+    friction_margin: Option<f64>,
+    /// The most iterations of each solver run (default 100).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    max_iterations: Option<u32>,
 }
 
 /// The solver choices of the command line.
@@ -35,6 +42,8 @@ pub struct Choices {
     pub objective: Option<ObjectiveArg>,
     pub path: PathArg,
     pub engine: EngineArg,
+    pub friction_margin: Option<f64>,
+    pub max_iterations: Option<u32>,
 }
 
 /// Solves a problem (its load, or the worst case over its disturbance)
@@ -45,12 +54,20 @@ pub fn solve_problem(
     file: &std::path::Path,
     choices: Choices,
 ) -> Result<Answer, Failure> {
-    let settings = Settings::default()
+    let mut settings = Settings::default()
         .with_path(choices.path.into())
         .with_engine(choices.engine.into());
+    if let Some(n) = choices.max_iterations {
+        settings.max_iterations = n;
+    }
     let mut task = problem.task;
     if let Some(o) = choices.objective {
         task.objective = o.into();
+    }
+    if let Some(s) = choices.friction_margin {
+        task = task.with_friction_margin(s);
+        task.validate()
+            .map_err(|e| Failure::Input(format!("--friction-margin: {}", e.kind)))?;
     }
     problem.answer(&task, &settings).map_err(|e| match e {
         AllocateError::ScrewPathUnavailable(reason) => Failure::Input(format!(
@@ -67,6 +84,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         objective: args.objective,
         path: args.path,
         engine: args.engine,
+        friction_margin: args.friction_margin,
+        max_iterations: args.max_iterations,
     };
     let answer = solve_problem(&problem, &args.file, choices)?;
     let solution = SolutionOut::of(&problem, &answer);

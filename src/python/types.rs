@@ -624,7 +624,6 @@ fn py_allocate(
 #[pyclass(name = "ReusableAllocator", module = "screwgrasp", frozen)]
 pub(crate) struct PyReusable {
     inner: std::sync::Mutex<ReusableAllocator>,
-    grasp: Grasp,
 }
 
 #[pymethods]
@@ -645,7 +644,6 @@ impl PyReusable {
             .map_err(|e| allocate_error(&e, ""))?;
         Ok(PyReusable {
             inner: std::sync::Mutex::new(inner),
-            grasp: grasp.inner.clone(),
         })
     }
 
@@ -657,14 +655,37 @@ impl PyReusable {
     ) -> PyResult<PyAllocation> {
         let w = super::convert::wrench(&wrench, "external_wrench")?;
         // The lock is poisoned only by a panic inside a solve (a bug): its
-        // warm start may be half-updated, so it is not used again.
-        let Some(a) = py.detach(|| self.inner.lock().ok().map(|mut a| a.solve(&w))) else {
+        // warm start may be half-updated, so it is not used again. The
+        // answer is paired with the grasp it was solved for, under the lock.
+        let Some(a) = py.detach(|| {
+            self.inner.lock().ok().map(|mut a| {
+                a.solve(&w)
+                    .map(|answer| PyAllocation::new(answer, a.grasp()))
+            })
+        }) else {
             return Err(pyo3::exceptions::PyRuntimeError::new_err(
                 "an earlier solve of this ReusableAllocator panicked; make a new one",
             ));
         };
-        let a = a.map_err(|e| allocate_error(&e, ""))?;
-        Ok(PyAllocation::new(a, &self.grasp))
+        a.map_err(|e| allocate_error(&e, ""))
+    }
+
+    /// Replaces the grasp (contacts moved, μ or bounds changed, contacts
+    /// added or gone): True when a kept clarabel solver takes the new
+    /// grasp's program as it is (the same structure, only values changed),
+    /// False when there is none to keep (our interior-point method keeps
+    /// only its warm start) or it is rebuilt at the next solve. The warm
+    /// start is kept either way (a program of another structure ignores
+    /// it). A grasp the allocator cannot take raises and leaves it as it
+    /// was.
+    fn update_grasp(&self, py: Python<'_>, grasp: &PyGrasp) -> PyResult<bool> {
+        let g = grasp.inner.clone();
+        let Some(kept) = py.detach(|| self.inner.lock().ok().map(|mut a| a.update_grasp(g))) else {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                "an earlier solve of this ReusableAllocator panicked; make a new one",
+            ));
+        };
+        kept.map_err(|e| allocate_error(&e, ""))
     }
 }
 
@@ -860,18 +881,30 @@ impl PyProblem {
 /// The solution object of the format (a dict, as `screwgrasp solve --json`
 /// prints it) for `problem`, allocated with `path` and `engine`: with a
 /// `disturbance`, the worst case over its loads (`worst_case`).
+/// `objective` and `friction_margin` override the problem's (as `solve
+/// --objective` and `--friction-margin` do); `max_iterations` bounds each
+/// solver run.
 #[pyfunction]
-#[pyo3(signature = (problem, path = "auto", engine = "auto"))]
+#[pyo3(signature = (problem, path = "auto", engine = "auto", objective = None, friction_margin = None, max_iterations = None))]
 fn solve<'py>(
     py: Python<'py>,
     problem: &PyProblem,
     path: &str,
     engine: &str,
+    objective: Option<&str>,
+    #[pyo3(from_py_with = super::convert::optional_friction_margin_arg)] friction_margin: Option<
+        Real,
+    >,
+    #[pyo3(from_py_with = max_iterations_arg)] max_iterations: Option<u32>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let s = settings(path, engine, None)?;
+    let s = settings(path, engine, max_iterations)?;
     let p = &problem.inner;
+    let t = task(
+        objective.unwrap_or(p.task.objective.name()),
+        friction_margin.unwrap_or(p.task.friction_margin),
+    )?;
     let answer = py
-        .detach(|| p.answer(&p.task, &s))
+        .detach(|| p.answer(&t, &s))
         .map_err(|e| allocate_error(&e, ""))?;
     to_py(py, &SolutionOut::of(p, &answer))
 }

@@ -508,3 +508,40 @@ def test_check_forces_judges_forces_from_anywhere():
         with pytest.raises(sg.InputError) as e:
             f()
         assert (e.value.field, e.value.kind) == expected
+
+
+def test_a_reusable_allocator_takes_a_new_grasp():
+    # Contacts moved, then one added: each answer equals a fresh allocation
+    # of the grasp it was given, checked independently by check_forces.
+    def ring(k, z, mu=0.6):
+        a = 2 * np.pi * np.arange(k) / k
+        pts = 0.05 * np.stack([np.cos(a) * np.sqrt(1 - z * z), np.sin(a) * np.sqrt(1 - z * z), z * np.ones(k)], axis=1)
+        return sg.Grasp([sg.Contact.point(q, -q, mu) for q in pts])
+
+    W = [0.3, -0.2, -9.81, 0.01, 0.0, 0.02]
+    r = sg.ReusableAllocator(ring(3, -0.5))
+    first = r.solve(W)
+    for g in [ring(3, -0.6, 0.7), ring(4, -0.4)]:
+        assert isinstance(r.update_grasp(g), bool)
+        a, fresh = r.solve(W), sg.allocate(g, W)
+        assert a.status == fresh.status == "optimal"
+        assert a.objective_value == pytest.approx(fresh.objective_value, rel=1e-7)
+        assert a.forces.shape == (len(g), 3)
+        assert sg.check_forces(g, W, a.forces)["passes"]
+    assert first.objective_value != pytest.approx(a.objective_value, rel=1e-3)
+    with pytest.raises(TypeError):
+        r.update_grasp("not a grasp")
+
+
+def test_solve_overrides_the_problems_objective_and_margin():
+    p = sg.read_problem(str(ROOT / "problems" / "tripod_sphere.json"))
+    for objective in ["min_max_normal", "min_force_norm"]:
+        s = sg.solve(p, objective=objective, friction_margin=0.2, max_iterations=200)
+        a = sg.allocate(p.grasp, p.wrench, objective=objective, friction_margin=0.2)
+        assert s["objective"] == objective
+        assert s["objective_value"] == pytest.approx(a.objective_value, rel=1e-9)
+    assert sg.solve(p)["objective_value"] == pytest.approx(sg.allocate(p.grasp, p.wrench).objective_value)
+    for kwargs, field in [({"objective": "least"}, "objective"), ({"friction_margin": 1.5}, "friction_margin"), ({"friction_margin": "x"}, "friction_margin")]:
+        with pytest.raises(sg.InputError) as e:
+            sg.solve(p, **kwargs)
+        assert e.value.field == field

@@ -180,6 +180,12 @@ class ReusableAllocator:
         max_iterations: Optional[int] = None,
     ) -> None: ...
     def solve(self, wrench: Vec) -> Allocation: ...
+    def update_grasp(self, grasp: Grasp) -> bool:
+        """Replaces the grasp (contacts moved, coefficients or bounds changed,
+        contacts added or gone): True when a kept clarabel solver takes the
+        new program as it is, False when there is none (our interior-point
+        method keeps only its warm start) or it is rebuilt at the next solve;
+        the warm start is kept either way."""
 
 def check_forces(
     grasp: Grasp,
@@ -231,9 +237,18 @@ class Problem:
     @property
     def friction_margin(self) -> float: ...
 
-def solve(problem: Problem, path: str = "auto", engine: str = "auto") -> dict[str, Any]:
+def solve(
+    problem: Problem,
+    path: str = "auto",
+    engine: str = "auto",
+    objective: Optional[str] = None,
+    friction_margin: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+) -> dict[str, Any]:
     """The format's solution object, as ``screwgrasp solve --json``; with a
-    ``disturbance``, the worst case over its loads (``worst_case``)."""
+    ``disturbance``, the worst case over its loads (``worst_case``).
+    ``objective`` and ``friction_margin`` override the problem's;
+    ``max_iterations`` bounds each solver run."""
 
 def analyze(
     problem: Problem,
