@@ -1132,6 +1132,10 @@ fn batch_resume_keeps_only_lines_that_answer_their_problems() {
             head(4) + &place(",\"status\":\"done\",\"objective\":\"x\",\"contacts\":[]"),
             "line 5 is not a solution line",
         ),
+        (
+            head(4) + &place(",\"status\":\"optimal\",\"objective\":\"x\",\"contacts\":\"nope\""),
+            "line 5 is not a solution line",
+        ),
         (head(4) + "\n", "line 5 is not a solution line"),
         (
             head(3) + &head(3),

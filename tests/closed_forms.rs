@@ -341,7 +341,7 @@ fn analytic_allocation_is_in_equilibrium_with_the_section4_normal_forces() {
             assert!(a.tangential_forces[i].dot(&n[i]).abs() <= 1e-12 * fmax);
             match a.friction_usage[i] {
                 Some(u) => {
-                    assert!(a.normal_forces[i] > 0.0, "usage {u} of a pulling finger");
+                    assert!(a.normal_forces[i] >= 0.0, "usage {u} of a pulling finger");
                     assert_close(
                         u,
                         a.tangential_forces[i].norm() / (mu * a.normal_forces[i]),

@@ -106,7 +106,13 @@ fn every_command_example_of_the_readme_prints_what_it_shows() {
             // `> FILE` at the end: stdout goes to the file (for the next
             // command of the block), and only stderr is shown.
             let redirect = args.iter().position(|a| a == ">").map(|i| {
-                let file = args.get(i + 1).cloned().unwrap_or_default();
+                assert_eq!(
+                    i + 2,
+                    args.len(),
+                    "README.md line {}: `> FILE` must end the command",
+                    ex.line
+                );
+                let file = args[i + 1].clone();
                 args.truncate(i);
                 cwd.join(file)
             });

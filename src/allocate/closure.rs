@@ -40,7 +40,9 @@ pub struct ForceClosure {
     /// force provably has it: the solver's internal force is moved onto
     /// exact equilibrium and its slacks measured, so the value is within
     /// the solver's tolerance (about 1e-8) below the optimum, never above
-    /// it. `None` when no internal force with a positive total normal force
+    /// it (where the grasp matrix has no full rank, and so no closure,
+    /// nothing can be certified and the solver's own value is given).
+    /// `None` when no internal force with a positive total normal force
     /// exists.
     pub margin: Option<Real>,
     /// Rank 6 and a margin above [`FORCE_CLOSURE_TOL`].
@@ -127,24 +129,44 @@ fn internal_margin(grasp: &Grasp, settings: &Settings) -> Option<Real> {
         blk.e_local(6, 0, 1.0);
     }
     // Fast settings first; clarabel's robust ones when they do not conclude.
+    // The margin is the certified one (see `certified_margin`); where the
+    // grasp matrix is not of full rank (no closure anyway) nothing can be
+    // certified, and the solver's own `d` is reported.
     let d_of = |o: &Outcome| match o {
         Outcome::Solved { point, .. } => {
+            let d = point.x.first().copied().filter(|d| d.is_finite())?;
             let locals = (0..contacts.len()).map(|k| point.locals(&p, k));
-            certified_margin(&contacts, locals).map(|d| d.min(1.0))
+            let certified = certified_margin(&contacts, locals);
+            Some((certified.unwrap_or(d).min(1.0), certified.is_some(), d))
         }
         _ => None,
     };
     let iters = settings.max_iterations;
     let (first, _) = clarabel::run_once(&p, clarabel::fast_settings(Form::Contact, false, iters));
-    if let Some(d) = d_of(&first) {
-        return Some(d);
+    let found = match d_of(&first) {
+        Some(found) => found,
+        None if matches!(first, Outcome::Infeasible { .. }) => return None,
+        None => {
+            let (second, _) =
+                clarabel::run_once(&p, clarabel::robust_settings(Form::Contact, false, iters));
+            d_of(&second)?
+        }
+    };
+    // Where certifying cost much of the solver's margin (its balance was
+    // off in a weak direction of the grasp matrix, as where only μ of 3e-7
+    // gives it rank 6), a tighter solve gets a point that certifies better.
+    let (margin, certified, d) = found;
+    if certified && margin < d - 1e-6 {
+        let mut tight = clarabel::robust_settings(Form::Contact, false, iters);
+        tight.tol_feas = 1e-13;
+        tight.tol_gap_abs = 1e-12;
+        tight.tol_gap_rel = 1e-12;
+        let (again, _) = clarabel::run_once(&p, tight);
+        if let Some((better, true, _)) = d_of(&again) {
+            return Some(margin.max(better));
+        }
     }
-    if matches!(first, Outcome::Infeasible { .. }) {
-        return None;
-    }
-    let (second, _) =
-        clarabel::run_once(&p, clarabel::robust_settings(Form::Contact, false, iters));
-    d_of(&second)
+    Some(margin)
 }
 
 /// The margin that the solver's internal force provably has, not the

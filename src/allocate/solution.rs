@@ -42,10 +42,12 @@ impl ContactForce {
     /// The force `force` (N, object frame, applied by the finger to the
     /// object) and torsion `torsion` (N·m about the inward normal) at
     /// `contact`, split into its normal and tangential parts, with the
-    /// friction usage under `friction_margin` (1 where the ratio is
-    /// unbounded: a tangential force without a normal one, or without
-    /// friction). For forces that come from elsewhere (a simulator, another
-    /// solver) to go to [`crate::allocate::check_forces`].
+    /// friction usage under `friction_margin`: above 1 outside the cone,
+    /// infinite where the ratio is unbounded (a tangential force with no
+    /// positive normal one, or without friction), 0 with no tangential
+    /// force or torsion (a pulling normal force is a bound's matter). For
+    /// forces that come from elsewhere (a simulator, another solver) to go
+    /// to [`crate::allocate::check_forces`].
     pub fn at(
         contact: &Contact,
         force: Vector3,
@@ -68,7 +70,7 @@ impl ContactForce {
                     torsion,
                     friction_margin,
                 )
-                .unwrap_or(1.0),
+                .unwrap_or(Real::INFINITY),
         }
     }
 }

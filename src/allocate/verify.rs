@@ -75,8 +75,14 @@ pub struct ForceCheck {
     /// limit's scale at most 1000 times the limit.
     pub agents: Real,
     /// The force scale (N): the problem's, or the largest contact force if
-    /// larger.
+    /// larger. The cone, bound and agent violations are relative to it, so
+    /// where forces dwarf the load (near critical friction, or a squeeze
+    /// given from elsewhere) an error below 1e-9 of the largest force
+    /// passes, however large against the load.
     pub force_scale: Real,
+    /// The load's own force scale (N): `force_scale` when no contact force
+    /// exceeds it.
+    pub load_scale: Real,
     /// The length scale (m): the problem's.
     pub length_scale: Real,
 }
@@ -91,6 +97,13 @@ impl ForceCheck {
     /// also for the agents' limits).
     pub fn passes(&self) -> bool {
         self.equilibrium <= EQUILIBRIUM_TOL && self.cone <= CONE_TOL && self.agents <= CONE_TOL
+    }
+
+    /// Whether every relative violation is at most `tolerance` (for forces
+    /// from elsewhere, such as a simulator's, judged more loosely than
+    /// [`ForceCheck::passes`] judges the allocator's own).
+    pub fn passes_within(&self, tolerance: Real) -> bool {
+        self.worst() <= tolerance
     }
 }
 
@@ -174,6 +187,7 @@ pub fn check_forces(
         cone,
         agents,
         force_scale,
+        load_scale,
         length_scale: length,
     }
 }

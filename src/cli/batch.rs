@@ -103,11 +103,14 @@ fn reopen(path: &Path, inputs: &[PathBuf]) -> Result<(File, [usize; 4]), Failure
                     .and_then(|s| s.as_str())
                     .and_then(LineStatus::of_name)
                     .filter(|s| {
-                        // What every line of its status carries.
-                        let has = |field: &str| kept.get(field).is_some();
+                        // What every line of its status carries, of its type.
+                        let text = |field: &str| kept.get(field).is_some_and(|v| v.is_string());
                         match s {
-                            LineStatus::Invalid => has("error"),
-                            _ => has("objective") && has("contacts"),
+                            LineStatus::Invalid => text("error"),
+                            _ => {
+                                text("objective")
+                                    && kept.get("contacts").is_some_and(|v| v.is_array())
+                            }
                         }
                     })
                     .ok_or_else(|| refuse(number, "is not a solution line".into()))?;

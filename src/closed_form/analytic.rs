@@ -55,8 +55,9 @@ pub struct AnalyticAllocation {
     /// The §5 friction forces completing them to equilibrium (N, object frame).
     pub tangential_forces: [Vector3; 3],
     /// Per contact, `‖t_i‖ / ((1 − s) μ_i x_i)`: above 1 the allocation
-    /// would slip. `None` where the normal force is not positive (the
-    /// finger would have to pull) or the contact has no friction to give.
+    /// would slip. `None` where the finger would have to pull (a negative
+    /// normal force), or where friction is needed with no normal force or
+    /// no friction to give; 0 for an idle finger.
     pub friction_usage: [Option<Real>; 3],
     /// `Σ x_i` (N), to set beside the optimum's normal-force sum.
     pub normal_sum: Real,
@@ -85,7 +86,8 @@ pub fn analytic_allocation(
     let w_t = w - (0..3).map(|i| lines[i] * normal_forces[i]).sum::<Screw>();
     let tangential_forces = basis.friction_forces(&w_t);
     // A finger that would have to pull has no usage, even with no
-    // tangential force to carry (the model's ratio reads 0 for that).
+    // tangential force to carry (the model's ratio reads 0 for that); an
+    // idle one (no force at all, as under no load) uses none.
     let friction_usage: [Option<Real>; 3] = std::array::from_fn(|i| {
         contacts[i]
             .model
@@ -95,7 +97,7 @@ pub fn analytic_allocation(
                 0.0,
                 friction_margin,
             )
-            .filter(|_| normal_forces[i] > 0.0)
+            .filter(|_| normal_forces[i] >= 0.0)
     });
     Ok(AnalyticAllocation {
         dual_multipliers,

@@ -21,7 +21,7 @@ pub use analysis::{
 };
 pub use lines::{JsonLine, JsonLines};
 pub use rank::{RankedOut, RankingOut};
-pub use read::{contact_forces_from_json, read_disturbance, read_limited};
+pub use read::{SolutionForces, contact_forces_from_json, read_disturbance, read_limited};
 pub use types::{Answer, FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
 pub use write::{
     AgentOut, AnalyticOut, ContactOut, LimitOut, LineStatus, SolutionOut, SolverOut, TwistOut,

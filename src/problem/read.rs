@@ -27,9 +27,7 @@ use super::types::{FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemEr
 use crate::agent::{Agent, JointModel, agent_problems};
 use crate::allocate::{Disturbance, Objective, Task};
 use crate::contact::{Contact, ContactModel, unit_normal};
-use crate::error::{
-    InputError, InputErrorKind, RotationFault, check_magnitude, check_magnitude3, join_path,
-};
+use crate::error::{InputError, InputErrorKind, RotationFault, join_path};
 use crate::grasp::Grasp;
 use crate::math::{Matrix3, Real, Rotation3, UnitVector3, Vector3};
 use crate::shape::{Shape, proper_rotation};
@@ -878,19 +876,44 @@ fn document(text: &str) -> Result<Value, ProblemError> {
     Ok(doc)
 }
 
-/// The contact forces of a solution (the format's `contacts[i].force`, N,
-/// and `contacts[i].torsion`, N·m, default 0), as `solve --json` writes
-/// them or another solver might, for `contacts` contacts; other fields are
-/// not read. Every missing or malformed field is an error naming it.
+/// What a solution file says of its forces: per contact the force (N,
+/// object frame, applied by the finger) and torsion (N·m, about the
+/// inward normal), and the load they answer where the solution says
+/// (`worst_case.load` of a problem with a disturbance).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolutionForces {
+    /// `contacts[i].force` and `contacts[i].torsion` (default 0).
+    pub contacts: Vec<(Vector3, Real)>,
+    /// `worst_case.load`, if the solution has it.
+    pub load: Option<Wrench>,
+}
+
+/// The contact forces of a solution (the format's `contacts[i].force` and
+/// `contacts[i].torsion`, and `worst_case.load`), as `solve --json` writes
+/// them or another solver or a simulator might, for `contacts` contacts;
+/// other fields are not read. The numbers need only be finite (a
+/// simulator's 1e-120 is a force like any other). Every missing or
+/// malformed field is an error naming it.
 pub fn contact_forces_from_json(
     text: &str,
     contacts: usize,
-) -> Result<Vec<(Vector3, Real)>, ProblemError> {
+) -> Result<SolutionForces, ProblemError> {
     let doc = document(text)?;
     let mut walk = Walk::default();
+    let finite = |walk: &mut Walk, path: &str, x: Real| -> Option<Real> {
+        if x.is_finite() {
+            Some(x)
+        } else {
+            walk.fail(path, InputErrorKind::NotFinite { value: x })
+        }
+    };
     let forces = (|| {
         let Value::Object(map) = &doc else {
             return walk.wrong_type(&doc, "", "a JSON object (a solution)");
+        };
+        let load = match map.get("worst_case").and_then(|w| w.get("load")) {
+            None => None,
+            Some(v) => Some(wrench(&mut walk, v, "worst_case.load")?),
         };
         let list = walk.required(map.get("contacts"), "contacts")?;
         let Value::Array(items) = list else {
@@ -913,19 +936,25 @@ pub fn contact_forces_from_json(
                 continue;
             };
             let force_path = format!("{path}.force");
-            let force = walk.required_vec3(c.get("force"), &force_path);
-            let force =
-                force.and_then(|f| walk.take("", check_magnitude3(&force_path, &f).map(|_| f)));
+            let force = walk
+                .required_vec3(c.get("force"), &force_path)
+                .and_then(|f| {
+                    let ok = (0..3)
+                        .all(|k| finite(&mut walk, &format!("{force_path}[{k}]"), f[k]).is_some());
+                    ok.then_some(f)
+                });
             let torsion_path = format!("{path}.torsion");
             let torsion = walk
                 .opt_number(c.get("torsion"), &torsion_path)
-                .map(|t| t.unwrap_or(0.0))
-                .and_then(|t| walk.take("", check_magnitude(&torsion_path, t).map(|_| t)));
+                .and_then(|t| finite(&mut walk, &torsion_path, t.unwrap_or(0.0)));
             if let (Some(f), Some(t)) = (force, torsion) {
                 out.push((f, t));
             }
         }
-        Some(out)
+        Some(SolutionForces {
+            contacts: out,
+            load,
+        })
     })();
     match forces {
         Some(f) if walk.errors.is_empty() => Ok(f),

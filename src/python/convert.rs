@@ -609,6 +609,8 @@ numeric_args! {
     max_normal_force_arg -> Option<Real> = optional_real("max_normal_force");
     /// The friction margin, 0 to 1.
     friction_margin_arg -> Real = real("friction_margin");
+    /// A check's relative tolerance.
+    tolerance_arg -> Real = real("tolerance");
     /// A friction margin overriding a problem's, or None.
     optional_friction_margin_arg -> Option<Real> = optional_real("friction_margin");
     /// An agent's total normal force limit (N), or None.

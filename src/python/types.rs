@@ -16,7 +16,7 @@ use crate::allocate::{
     force_closure, min_friction_for_closure,
 };
 use crate::contact::{Contact, ContactModel};
-use crate::error::{InputError, InputErrorKind, check_magnitude, check_magnitude3};
+use crate::error::{InputError, InputErrorKind};
 use crate::grasp::Grasp;
 use crate::math::Real;
 use crate::problem::{AnalysisOut, LocateOut, Problem, SolutionOut};
@@ -160,19 +160,29 @@ impl PyContact {
         Ok((ctor, args))
     }
 
+    /// The constructor call that makes this contact again (every
+    /// coefficient and bound in it; floats as Python's `repr` writes them,
+    /// so that they read back exactly).
     fn __repr__(&self) -> String {
-        let p = self.inner.position;
-        let n = self.inner.normal;
+        let c = &self.inner;
+        let v = |x: crate::math::Vector3| format!("[{:?}, {:?}, {:?}]", x.x, x.y, x.z);
+        let coefficients = match c.model {
+            ContactModel::Frictionless => String::new(),
+            ContactModel::Point { friction } => format!(", mu={friction:?}"),
+            ContactModel::Soft {
+                friction,
+                torsional_friction,
+            } => format!(", mu={friction:?}, gamma={torsional_friction:?}"),
+        };
+        let max = c
+            .max_normal_force
+            .map_or(String::new(), |m| format!(", max_normal_force={m:?}"));
         format!(
-            "Contact.{}(position=[{}, {}, {}], normal=[{}, {}, {}], mu={})",
-            self.inner.model.name(),
-            p.x,
-            p.y,
-            p.z,
-            n.x,
-            n.y,
-            n.z,
-            self.inner.model.friction()
+            "Contact.{}(position={}, normal={}{coefficients}, min_normal_force={:?}{max})",
+            c.model.name(),
+            v(c.position),
+            v(c.normal.into_inner()),
+            c.min_normal_force,
         )
     }
 }
@@ -693,13 +703,17 @@ impl PyReusable {
 /// every answer of `allocate` is checked: `forces` is `k × 3` (N, object
 /// frame, applied by each finger to the object), `torsions` `k` numbers
 /// (N·m about each inward normal; default none), `wrench` the world's
-/// (force N ; torque N·m about the origin). Returns a dict: `passes` (within
-/// the allocator's own tolerances), `residual` (the largest component of
-/// `Σ w_i + w_ext`, N or N·m), the relative `equilibrium`, `cone` (cone,
-/// bound and tangency) and `agents` violations, and the `force_scale` (N)
-/// and `length_scale` (m) they are relative to.
+/// (force N ; torque N·m about the origin). Returns a dict: `passes` (every
+/// relative violation at most `tolerance`, by default the allocator's own
+/// 1e-9; a simulator's forces may balance only to 1e-6), `residual` (the
+/// largest component of `Σ w_i + w_ext`, N or N·m), the relative
+/// `equilibrium`, `cone` (cone, bound and tangency) and `agents`
+/// violations, and the `force_scale` (N: the load's `load_scale`, or the
+/// largest contact force if larger) and `length_scale` (m) they are
+/// relative to.
 #[pyfunction]
-#[pyo3(name = "check_forces", signature = (grasp, wrench, forces, torsions = None, friction_margin = 0.0))]
+#[pyo3(name = "check_forces", signature = (grasp, wrench, forces, torsions = None, friction_margin = 0.0, tolerance = crate::allocate::EQUILIBRIUM_TOL))]
+#[allow(clippy::too_many_arguments)]
 fn py_check_forces<'py>(
     py: Python<'py>,
     grasp: &PyGrasp,
@@ -707,7 +721,9 @@ fn py_check_forces<'py>(
     forces: Bound<'py, PyAny>,
     torsions: Option<Bound<'py, PyAny>>,
     #[pyo3(from_py_with = super::convert::friction_margin_arg)] friction_margin: Real,
+    #[pyo3(from_py_with = super::convert::tolerance_arg)] tolerance: Real,
 ) -> PyResult<Bound<'py, PyDict>> {
+    crate::error::check_nonnegative("tolerance", tolerance).map_err(|e| input_error(&e))?;
     let g = &grasp.inner;
     let w = super::convert::wrench(&wrench, "external_wrench")?;
     task("min_normal_sum", friction_margin)?;
@@ -737,18 +753,33 @@ fn py_check_forces<'py>(
     {
         let field = format!("forces[{i}]");
         let f = vec3(row, &field)?;
-        check_magnitude3(&field, &f).map_err(|e| input_error(&e))?;
-        check_magnitude(&format!("torsions[{i}]"), tau).map_err(|e| input_error(&e))?;
+        // Finite is all a force needs to be (a simulator's 1e-120 is one).
+        let finite = |field: String, x: Real| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(input_error(&InputError::new(
+                    field,
+                    InputErrorKind::NotFinite { value: x },
+                )))
+            }
+        };
+        for k in 0..3 {
+            finite(format!("{field}[{k}]"), f[k])?;
+        }
+        finite(format!("torsions[{i}]"), tau)?;
         contact_forces.push(ContactForce::at(c, f, tau, friction_margin));
     }
     let check = check_forces(g, &w, friction_margin, &contact_forces);
     let d = PyDict::new(py);
-    d.set_item("passes", check.passes())?;
+    d.set_item("passes", check.passes_within(tolerance))?;
+    d.set_item("tolerance", tolerance)?;
     d.set_item("residual", check.residual)?;
     d.set_item("equilibrium", check.equilibrium)?;
     d.set_item("cone", check.cone)?;
     d.set_item("agents", check.agents)?;
     d.set_item("force_scale", check.force_scale)?;
+    d.set_item("load_scale", check.load_scale)?;
     d.set_item("length_scale", check.length_scale)?;
     Ok(d)
 }

@@ -203,6 +203,20 @@ def test_bad_inputs_raise_input_errors_naming_the_field():
     bad[2, 1, 0] = np.nan
     assert field_of(lambda: sg.allocate_batch(d, bad, 0.5, np.zeros(6))) == "[2].contacts[1].normal[0]"
     assert field_of(lambda: sg.allocate_batch(d, -d, -0.5, np.zeros(6))) == "[0].contacts[0].friction"
+    # What numpy would read as numbers but no other entry point takes: a
+    # string, a bool, a complex number, None.
+    for args, field in [
+        ((d, -d, "0.5", np.zeros(6)), "friction"),
+        ((d, -d, True, np.zeros(6)), "friction"),
+        ((d, -d, 0.5, np.zeros(6) + 1j), "wrenches"),
+        ((d, -d, [[0.5, None, 0.5]] * 4, np.zeros(6)), "friction"),
+        ((d.astype(bool), -d, 0.5, np.zeros(6)), "positions"),
+    ]:
+        with pytest.raises(sg.InputError) as e:
+            sg.allocate_batch(*args)
+        assert (e.value.field, e.value.kind) == (field, "WrongType")
+    # Integers of any width still read.
+    assert sg.allocate_batch(d.astype(np.int32), -d, 1, np.zeros(6, dtype=np.int8))["status"] == ["optimal"] * 4
     # A problem with a rotation that is not one.
     text = json.loads((ROOT / "problems" / "box_four_fingers.json").read_text())
     text["object"] = {"shape": "box", "center": [0, 0, 0], "half_extents": [0.03, 0.05, 0.04], "rotation": [[1, 0, 0], [0, 2, 0], [0, 0, 1]]}
@@ -330,7 +344,7 @@ def test_counts_of_every_type_get_input_errors_naming_the_field():
         (lambda: sg.Agent("a", [0], contact_jacobian=np.zeros(3)), ("contact_jacobian", "WrongType")),
         (lambda: sg.Agent("a", [0], contact_jacobian=[[1, 0], [0], [0, 0]]), ("contact_jacobian", "WrongType")),
         (lambda: sg.allocate_batch([[[0, 0, 0], [0, 0]]], nor, 0.5, W), ("positions", "MatrixShape")),
-        (lambda: sg.allocate_batch("abc", nor, 0.5, W), ("positions", "MatrixShape")),
+        (lambda: sg.allocate_batch("abc", nor, 0.5, W), ("positions", "WrongType")),
         (lambda: sg.solve_lines(["{}"], lines=[1.5]), ("lines[0]", "WrongType")),
     ]
     for f, expected in cases:
@@ -500,7 +514,8 @@ def test_check_forces_judges_forces_from_anywhere():
     cases = [
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces[:2]), ("forces", "WrongLength")),
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces[:, :2]), ("forces[0]", "WrongLength")),
-        (lambda: sg.check_forces(p.grasp, p.wrench, np.where(np.eye(3, dtype=bool), np.nan, a.forces)), ("forces[0][0]", "Magnitude")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, np.where(np.eye(3, dtype=bool), np.nan, a.forces)), ("forces[0][0]", "NotFinite")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, a.forces, tolerance=-1), ("tolerance", "Negative")),
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces, [0, 0]), ("torsions", "WrongLength")),
         (lambda: sg.check_forces(p.grasp, p.wrench, "abc"), ("forces", "WrongType")),
     ]
@@ -508,6 +523,14 @@ def test_check_forces_judges_forces_from_anywhere():
         with pytest.raises(sg.InputError) as e:
             f()
         assert (e.value.field, e.value.kind) == expected
+    # A force of 1e-120 N is a force (a simulator's noise), not bad input;
+    # a looser tolerance passes what the allocator's own would not.
+    tiny = a.forces.copy()
+    tiny[0, 0] += 1e-120
+    assert sg.check_forces(p.grasp, p.wrench, tiny)["passes"]
+    off = sg.check_forces(p.grasp, p.wrench, a.forces * (1 - 1e-7))
+    assert not off["passes"] and sg.check_forces(p.grasp, p.wrench, a.forces * (1 - 1e-7), tolerance=1e-6)["passes"]
+    assert off["load_scale"] == pytest.approx(9.81)
 
 
 def test_a_reusable_allocator_takes_a_new_grasp():
@@ -545,3 +568,20 @@ def test_solve_overrides_the_problems_objective_and_margin():
         with pytest.raises(sg.InputError) as e:
             sg.solve(p, **kwargs)
         assert e.value.field == field
+
+
+def test_a_contacts_repr_makes_it_again():
+    # Every coefficient and bound is in it (a soft contact's γ and bounds
+    # were left out), and it evaluates to the same contact.
+    contacts = [
+        sg.Contact.soft([0.1, 1e-5, -0.3], [0, 0, 2], 0.5, 0.01, min_normal_force=2, max_normal_force=20.5),
+        sg.Contact.point([1 / 3, 0, 0], [-1, 0.1, 0], 0.7),
+        sg.Contact.frictionless([0, 0, 0.05], [0, 0, -1], max_normal_force=3),
+    ]
+    for c in contacts:
+        again = eval(repr(c), {"Contact": sg.Contact})
+        assert repr(again) == repr(c)
+        for attr in ["model", "position", "normal", "mu", "gamma", "min_normal_force", "max_normal_force"]:
+            assert np.array_equal(getattr(again, attr), getattr(c, attr)), attr
+    assert "gamma=0.01" in repr(contacts[0]) and "max_normal_force=20.5" in repr(contacts[0])
+    assert "mu" not in repr(contacts[2])

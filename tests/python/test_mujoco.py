@@ -74,10 +74,11 @@ def test_mujoco_forces_bound_the_optimum(fingers, condim):
     for c, n, t, tau in zip(grasp.contacts, mj["normal_forces"], mj["tangential_forces"], mj["torsions"]):
         demand = math.hypot(np.linalg.norm(t) / c.mu, tau / c.gamma if c.gamma > 0 else 0.0)
         assert n > 0 and demand <= n * (1 + 1e-6)
-    # The allocator's own check agrees with the one above (to MuJoCo's 1e-6
-    # relative balance; the allocator holds its own answers to 1e-9).
-    check = sg.check_forces(grasp, load, mj["forces"], mj["torsions"])
-    assert check["equilibrium"] < 1e-6 and check["cone"] < 1e-9, check
+    # The allocator's own check agrees with the one above, at MuJoCo's
+    # balance (1e-9 to 2e-9 of the load here; the allocator holds its own
+    # answers to 1e-9, so `passes` at the default can fail).
+    check = sg.check_forces(grasp, load, mj["forces"], mj["torsions"], tolerance=1e-6)
+    assert check["passes"] and check["cone"] < 1e-9, check
     a = sg.allocate(grasp, load)
     assert a.status == "optimal"
     assert a.objective_value <= mj["normal_forces"].sum() * (1 + 1e-9)

@@ -88,11 +88,29 @@ def _input_error(field: str, kind: str, message: str) -> InputError:
     return err
 
 
+_NOT_REAL = {"b": "bools", "c": "complex numbers", "U": "strings", "S": "bytes", "O": "None or mixed objects"}
+
+
+def _real(name: str, value: ArrayLike, shape: str) -> np.ndarray:
+    """``value`` as a float64 array of real numbers (floats or integers of
+    any width), or an :class:`InputError` naming ``name``: numpy would read
+    ``True`` as 1, ``"0.5"`` as 0.5 and drop an imaginary part, which every
+    other entry point refuses."""
+    try:
+        a = np.asarray(value)
+    except (ValueError, TypeError) as e:
+        raise _input_error(name, "MatrixShape", f"{name}: must be numbers of shape {shape}: {e}") from None
+    if a.dtype.kind not in "fiu":
+        found = _NOT_REAL.get(a.dtype.kind, a.dtype.name)
+        raise _input_error(name, "WrongType", f"{name}: must be real numbers, found {found}")
+    return a.astype(np.float64, copy=False)
+
+
 def _floats(name: str, value: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
     """``value`` as a C-contiguous float64 array of ``shape`` (broadcast
     where numpy broadcasts), or an :class:`InputError` naming ``name``."""
+    a = _real(name, value, str(shape))
     try:
-        a = np.asarray(value, dtype=np.float64)
         a = np.ascontiguousarray(np.broadcast_to(a, shape))
     except (ValueError, TypeError) as e:
         raise _input_error(name, "MatrixShape", f"{name}: must be numbers of shape {shape}: {e}") from None
@@ -133,10 +151,7 @@ def allocate_batch(
     twist, not infeasible). An invalid grasp raises :class:`InputError`
     naming ``[b].contacts[i].field``.
     """
-    try:
-        p = np.asarray(positions, dtype=np.float64)
-    except (ValueError, TypeError) as e:
-        raise _input_error("positions", "MatrixShape", f"positions: must be numbers of shape (B, k, 3): {e}") from None
+    p = _real("positions", positions, "(B, k, 3)")
     if p.ndim != 3 or p.shape[2] != 3:
         raise _input_error("positions", "MatrixShape", f"positions: must have shape (B, k, 3), got {p.shape}")
     b, k = p.shape[0], p.shape[1]

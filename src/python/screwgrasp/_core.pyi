@@ -193,16 +193,19 @@ def check_forces(
     forces: npt.ArrayLike,
     torsions: Optional[npt.ArrayLike] = None,
     friction_margin: float = 0.0,
+    tolerance: float = 1e-09,
 ) -> dict[str, Any]:
     """Checks contact forces from anywhere (MuJoCo's, another solver's) as
     every answer of :func:`allocate` is checked. ``forces`` is (k, 3) N,
     object frame, applied by each finger to the object; ``torsions`` (k,)
     N·m about each inward normal; ``wrench`` the world's (force N ; torque
-    N·m about the origin). Returns ``passes`` (within the allocator's own
-    tolerances), ``residual`` (largest component of Σ w_i + w_ext, N or
-    N·m), the relative ``equilibrium``, ``cone`` (cones, bounds, tangency)
-    and ``agents`` violations, and the ``force_scale`` (N) and
-    ``length_scale`` (m) they are relative to."""
+    N·m about the origin). Returns ``passes`` (every relative violation at
+    most ``tolerance``: the allocator's own 1e-9 by default; a simulator's
+    forces may balance only to 1e-6), ``residual`` (largest component of
+    Σ w_i + w_ext, N or N·m), the relative ``equilibrium``, ``cone``
+    (cones, bounds, tangency) and ``agents`` violations, and the
+    ``force_scale`` (N: the load's ``load_scale``, or the largest contact
+    force if larger) and ``length_scale`` (m) they are relative to."""
 def force_closure(grasp: Grasp) -> tuple[bool, Optional[float]]:
     """(whether the grasp resists every wrench, the internal-force margin: in
     (0, 1] for a closure grasp, in units of the mean normal force; None when
