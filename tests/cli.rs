@@ -1742,3 +1742,62 @@ fn solve_overrides_the_friction_margin_and_iterations() {
         assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
     }
 }
+
+#[test]
+fn every_command_that_solves_takes_the_engine() {
+    // clarabel is a choice wherever something is solved: batch, rank,
+    // bench and locate answer with it, to the same values (1e-7).
+    let files = [
+        "problems/tripod_sphere.json",
+        "problems/box_four_fingers.json",
+    ];
+    let values = |engine: &str| -> Vec<(String, f64)> {
+        let r = run(&["batch", files[0], files[1], "--engine", engine]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        r.stdout
+            .lines()
+            .map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).unwrap();
+                (
+                    v["solver"]["engine"].as_str().unwrap().to_string(),
+                    v["objective_value"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let (ours, theirs) = (values("structured"), values("clarabel"));
+    for ((e1, a), (e2, b)) in ours.iter().zip(&theirs) {
+        assert_eq!((e1.as_str(), e2.as_str()), ("structured", "clarabel"));
+        assert!((a - b).abs() <= 1e-7 * a.abs(), "{a} {b}");
+    }
+    let r = run(&["bench", files[0], "--repeat", "2", "--engine", "clarabel"]);
+    assert!(r.stdout.contains("\"engine\":\"clarabel\""), "{}", r.stdout);
+    let order = |engine: &str| {
+        let r = run(&[
+            "rank",
+            "problems/candidates/low.json",
+            "problems/candidates/mid.json",
+            "--json",
+            "--engine",
+            engine,
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        v["candidates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["candidate"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(order("clarabel"), order("structured"));
+    let r = run(&[
+        "locate",
+        "problems/locate_third_finger.json",
+        "--engine",
+        "clarabel",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let r = run(&["batch", files[0], "--engine", "fast"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+}

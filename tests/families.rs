@@ -392,7 +392,7 @@ fn locate_with_a_load_marks_the_candidate_that_needs_least_force() {
     use screwgrasp::Contact;
     use screwgrasp::problem::LocateOut;
     let p = problem_file("problems/locate_third_finger.json");
-    let out = LocateOut::new(&p).unwrap();
+    let out = LocateOut::new(&p, &Settings::default()).unwrap();
     let cs = p.grasp.contacts();
     let finger = cs.get(2).unwrap_or(&cs[0]).model;
     let settings = Settings::default();
@@ -441,7 +441,7 @@ fn locate_keeps_the_third_fingers_bounds() {
             grasp: Grasp::new(vec![cs[0], cs[1], third]).unwrap(),
             ..p.clone()
         };
-        let out = LocateOut::new(&bounded).unwrap();
+        let out = LocateOut::new(&bounded, &Settings::default()).unwrap();
         assert!(!out.candidates.is_empty());
         for c in &out.candidates {
             let finger =

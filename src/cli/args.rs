@@ -1,7 +1,28 @@
 //! The arguments several commands share.
 
 use clap::ValueEnum;
-use screwgrasp::allocate::{EngineChoice, Objective, PathChoice};
+use screwgrasp::allocate::{EngineChoice, Objective, PathChoice, Settings};
+
+/// The formulation and the solver, for every command that solves
+/// (`--path`, `--engine`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct SolverArgs {
+    /// Which formulation to use.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub path: PathArg,
+    /// Which solver to use.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub engine: EngineArg,
+}
+
+impl SolverArgs {
+    /// The settings they choose (the rest at their defaults).
+    pub fn settings(&self) -> Settings {
+        Settings::default()
+            .with_path(self.path.into())
+            .with_engine(self.engine.into())
+    }
+}
 
 /// An objective on the command line.
 // The names are the problem format's, `min_` included.

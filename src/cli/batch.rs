@@ -14,9 +14,10 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use screwgrasp::allocate::Settings;
 use screwgrasp::problem::{JsonLines, LineStatus, MAX_FILE_BYTES, Problem, solution_line};
 
-use super::{Exit, Failure, json_files, shown};
+use super::{Exit, Failure, SolverArgs, json_files, shown};
 
 /// Problems solved (in parallel) and written per chunk.
 const CHUNK: usize = 256;
@@ -46,6 +47,8 @@ pub struct Args {
     /// refused.
     #[arg(long, requires = "out")]
     resume: bool,
+    #[command(flatten)]
+    solver: SolverArgs,
 }
 
 /// Opens `path` to continue a stopped run: the file cut back to its last
@@ -198,18 +201,20 @@ enum Item {
     },
 }
 
-fn process(item: &Item) -> (String, LineStatus) {
+fn process(item: &Item, settings: &Settings) -> (String, LineStatus) {
     match item {
         Item::File(path) => {
             let file = shown(path);
             let p = Problem::from_file(path).map_err(|e| e.error.to_string());
-            solution_line(&file, None, p)
+            solution_line(&file, None, p, settings)
         }
         Item::Line { file, line, text } => {
             let p = Problem::from_json(text).map_err(|e| e.to_string());
-            solution_line(file, Some(*line), p)
+            solution_line(file, Some(*line), p, settings)
         }
-        Item::Broken { file, line, error } => solution_line(file, *line, Err(error.clone())),
+        Item::Broken { file, line, error } => {
+            solution_line(file, *line, Err(error.clone()), settings)
+        }
     }
 }
 
@@ -277,6 +282,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .num_threads(jobs)
         .build()
         .map_err(|e| Failure::Internal(format!("starting {jobs} threads: {e}")))?;
+    let settings = args.solver.settings();
     let (mut skip, mut kept) = (0, [0usize; 4]);
     if let Some(out) = &args.out {
         check_output(out, &args.inputs)?;
@@ -342,7 +348,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             chunk.push(item);
         }
         let results: Vec<(String, LineStatus)> =
-            pool.install(|| chunk.par_iter().map(process).collect());
+            pool.install(|| chunk.par_iter().map(|i| process(i, &settings)).collect());
         for (line, kind) in results {
             writeln!(sink, "{line}")?;
             counts[kind as usize] += 1;

@@ -8,7 +8,7 @@ use screwgrasp::allocate::{Settings, Status};
 use screwgrasp::problem::{Answer, Problem};
 use serde::Serialize;
 
-use super::{Exit, Failure, Out, read_problem, shown};
+use super::{Exit, Failure, Out, SolverArgs, read_problem, shown};
 
 /// Time problem files in process: each is solved once to warm up, then
 /// `--repeat` times, as `solve` solves it (with a disturbance, the worst
@@ -23,6 +23,8 @@ pub struct Args {
     /// Timed solves per file, after one warm-up solve.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     repeat: u32,
+    #[command(flatten)]
+    solver: SolverArgs,
 }
 
 /// What timing a problem gave.
@@ -58,10 +60,14 @@ pub fn time_runs<T>(repeat: u32, mut f: impl FnMut() -> T) -> (Real, Real, T) {
 
 /// Times what `solve` does with `problem` ([`Problem::answer`]: the
 /// allocation against its load, or with a disturbance the worst case over
-/// its loads) with [`time_runs`].
-pub fn time_problem(problem: &Problem, file: &Path, repeat: u32) -> Result<Timing, Failure> {
-    let settings = Settings::default();
-    let solve = || problem.answer(&problem.task, &settings);
+/// its loads) with [`time_runs`], with `settings`.
+pub fn time_problem(
+    problem: &Problem,
+    file: &Path,
+    repeat: u32,
+    settings: &Settings,
+) -> Result<Timing, Failure> {
+    let solve = || problem.answer(&problem.task, settings);
     let (median_s, min_s, last) = time_runs(repeat, solve);
     let answer = last.map_err(|e| Failure::Input(format!("{}: {e}", shown(file))))?;
     Ok(Timing {
@@ -79,6 +85,8 @@ struct BenchLine {
     min_s: Real,
     iterations: u32,
     path: &'static str,
+    /// The engine that gave the answer (`structured`, `clarabel`, `none`).
+    engine: &'static str,
     status: &'static str,
     /// The loads solved (1 without a disturbance; with one, the worst
     /// case's solved loads, the rest skipped by a bound).
@@ -90,7 +98,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let mut exit = Exit::Done;
     for file in &args.files {
         let problem = read_problem(file)?;
-        let t = time_problem(&problem, file, args.repeat)?;
+        let t = time_problem(&problem, file, args.repeat, &args.solver.settings())?;
         // Seconds to the nanosecond: the clock's resolution, and what a
         // reader can use (not 0.00025071800000000003).
         let ns = |s: Real| (s * 1e9).round() / 1e9;
@@ -102,6 +110,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
             min_s: ns(t.min_s),
             iterations: a.solver.iterations,
             path: a.solver.path.name(),
+            engine: a.solver.engine.name(),
             status: a.status.name(),
             loads: match &t.answer {
                 Answer::Single(_) => 1,

@@ -16,5 +16,5 @@ mod table;
 mod validate;
 
 pub use app::{Cli, run};
-pub use args::{EngineArg, ObjectiveArg, PathArg};
+pub use args::{ObjectiveArg, SolverArgs};
 pub use io::{Exit, Failure, Out, json_files, one_line, read_problem, shown};

@@ -2,11 +2,10 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::Settings;
 use screwgrasp::problem::RankingOut;
 
 use super::table::worst_value;
-use super::{Exit, Failure, Out, read_problem, shown};
+use super::{Exit, Failure, Out, SolverArgs, read_problem, shown};
 
 /// Rank candidate grasps by the objective they need in the worst case over
 /// their loads (each file's `external_wrench`, and its `disturbance` if it
@@ -25,6 +24,8 @@ pub struct Args {
     /// Print the ranking as JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    solver: SolverArgs,
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
@@ -33,7 +34,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         problems.push((shown(f), read_problem(f)?));
     }
     // Candidates of different objectives: `<file>: objective: ...`.
-    let out_data = RankingOut::new(&problems, &Settings::default())
+    let out_data = RankingOut::new(&problems, &args.solver.settings())
         .map_err(|e| Failure::Input(e.to_string()))?;
     // Exit 1 where a candidate ran into solver trouble, as `batch` does.
     let exit = if out_data

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{AllocateError, Settings, Status};
+use screwgrasp::allocate::{AllocateError, Status};
 use screwgrasp::problem::{Answer, Problem, SolutionOut};
 
-use super::{EngineArg, Exit, Failure, ObjectiveArg, Out, PathArg, read_problem, shown, table};
+use super::{Exit, Failure, ObjectiveArg, Out, SolverArgs, read_problem, shown, table};
 
 /// Solve one problem file: the smallest contact forces that hold the object.
 #[derive(clap::Args, Debug)]
@@ -21,12 +21,8 @@ pub struct Args {
     /// Override the file's objective.
     #[arg(long, value_enum)]
     objective: Option<ObjectiveArg>,
-    /// Which formulation to use.
-    #[arg(long, value_enum, default_value = "auto")]
-    path: PathArg,
-    /// Which solver to use.
-    #[arg(long, value_enum, default_value = "auto")]
-    engine: EngineArg,
+    #[command(flatten)]
+    solver: SolverArgs,
     /// Override the file's friction margin s, in [0, 1): every friction
     /// limit is used at (1 - s) of its value.
     #[arg(long, allow_negative_numbers = true)]
@@ -40,8 +36,7 @@ pub struct Args {
 #[derive(Clone, Copy, Debug)]
 pub struct Choices {
     pub objective: Option<ObjectiveArg>,
-    pub path: PathArg,
-    pub engine: EngineArg,
+    pub solver: SolverArgs,
     pub friction_margin: Option<f64>,
     pub max_iterations: Option<u32>,
 }
@@ -54,9 +49,7 @@ pub fn solve_problem(
     file: &std::path::Path,
     choices: Choices,
 ) -> Result<Answer, Failure> {
-    let mut settings = Settings::default()
-        .with_path(choices.path.into())
-        .with_engine(choices.engine.into());
+    let mut settings = choices.solver.settings();
     if let Some(n) = choices.max_iterations {
         settings.max_iterations = n;
     }
@@ -82,8 +75,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
     let problem = read_problem(&args.file)?;
     let choices = Choices {
         objective: args.objective,
-        path: args.path,
-        engine: args.engine,
+        solver: args.solver,
         friction_margin: args.friction_margin,
         max_iterations: args.max_iterations,
     };

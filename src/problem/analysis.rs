@@ -236,7 +236,7 @@ impl AnalysisOut {
 /// the three-contact grasps (`grasps`, each with its candidate's index) by
 /// their worst-case objective with the family machinery, and fills each
 /// candidate's `allocation`: the least-force candidate's index and the
-/// programs solved. The file's agents are not carried over (their contact
+/// programs solved (with `settings`). The file's agents are not carried over (their contact
 /// indices are the file's, not the new grasp's). A ranking that cannot
 /// start (an invalid disturbance cannot reach here: the file was read)
 /// leaves every `allocation` null.
@@ -244,6 +244,7 @@ fn rank_candidates(
     p: &Problem,
     grasps: Vec<(usize, Grasp)>,
     candidates: &mut [CandidateOut],
+    settings: &Settings,
 ) -> (Option<usize>, Option<usize>) {
     if (p.external.amax() == 0.0 && p.disturbance.is_none()) || grasps.is_empty() {
         return (None, None);
@@ -263,7 +264,7 @@ fn rank_candidates(
             (format!("candidate {k}"), q)
         })
         .collect();
-    let Ok(ranking) = RankingOut::new(&problems, &Settings::default()) else {
+    let Ok(ranking) = RankingOut::new(&problems, settings) else {
         return (None, None);
     };
     // Each ranked entry's `index` is into `problems`, whose order is
@@ -307,9 +308,9 @@ impl LocateOut {
     /// the first's model, unbounded). Given a load
     /// (a non-zero `external_wrench` or a `disturbance`) each candidate
     /// grasp is ranked by its worst-case objective ([`RankingOut`]), and
-    /// the least is marked. Errors: no `object`, or fewer than two
-    /// contacts.
-    pub fn new(p: &Problem) -> Result<LocateOut, InputError> {
+    /// the least is marked, solved with `settings`. Errors: no `object`,
+    /// or fewer than two contacts.
+    pub fn new(p: &Problem, settings: &Settings) -> Result<LocateOut, InputError> {
         let Some(shape) = &p.object else {
             return Err(InputError::new(
                 "object",
@@ -363,7 +364,8 @@ impl LocateOut {
                         }
                     })
                     .collect();
-                let (least_force, programs_solved) = rank_candidates(p, grasps, &mut candidates);
+                let (least_force, programs_solved) =
+                    rank_candidates(p, grasps, &mut candidates, settings);
                 LocateOut {
                     outcome: "ok",
                     axis: Some(AxisOut {

@@ -639,7 +639,7 @@ struct Invalid<'a> {
 }
 
 /// One line of `screwgrasp batch` output (JSON, no newline): the solution of
-/// `problem` (allocated with the default settings) with `file` and `line`
+/// `problem` (allocated with `settings`) with `file` and `line`
 /// (1-based, for `.jsonl` input) in front, or for a problem that could not
 /// be read (`Err`, the reason) or allocated, `"status": "invalid_input"`
 /// and `error`. The command line and the Python package's batch functions
@@ -648,6 +648,7 @@ pub fn solution_line(
     file: &str,
     line: Option<usize>,
     problem: Result<Problem, String>,
+    settings: &Settings,
 ) -> (String, LineStatus) {
     let invalid = |error: String| {
         let l = Invalid {
@@ -665,7 +666,7 @@ pub fn solution_line(
         Ok(p) => p,
         Err(e) => return invalid(e),
     };
-    match problem.answer(&problem.task, &Settings::default()) {
+    match problem.answer(&problem.task, settings) {
         Ok(answer) => {
             let kind = match answer.allocation().status {
                 Status::Optimal(_) => LineStatus::Optimal,

@@ -230,9 +230,10 @@ fn allocate_batch<'py>(
 /// the line's `file` and `line` (defaults: `"<lines>"` and `i + 1`); where
 /// `errors[i]` is not None, the line could not be read (as
 /// [`jsonl_lines`] reports) and its solution is `invalid_input` with that
-/// error.
+/// error. `path` and `engine` as for `allocate` (`batch --path/--engine`).
 #[pyfunction]
-#[pyo3(signature = (texts, files = None, lines = None, threads = None, errors = None))]
+#[pyo3(signature = (texts, files = None, lines = None, threads = None, errors = None, path = "auto", engine = "auto"))]
+#[allow(clippy::too_many_arguments)]
 fn solve_lines(
     py: Python<'_>,
     texts: Vec<String>,
@@ -240,7 +241,10 @@ fn solve_lines(
     #[pyo3(from_py_with = lines_arg)] lines: Option<Vec<usize>>,
     #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
     errors: Option<Vec<Option<String>>>,
+    path: &str,
+    engine: &str,
 ) -> PyResult<Vec<String>> {
+    let settings = settings(path, engine, None)?;
     for (name, len) in [
         ("files", files.as_ref().map(Vec::len)),
         ("lines", lines.as_ref().map(Vec::len)),
@@ -268,7 +272,7 @@ fn solve_lines(
                         Some(error) => Err(error),
                         None => Problem::from_json(text).map_err(|e| e.to_string()),
                     };
-                    solution_line(file, Some(line), p).0
+                    solution_line(file, Some(line), p, &settings).0
                 })
                 .collect()
         })

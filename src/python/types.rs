@@ -971,9 +971,17 @@ fn analyze<'py>(
 
 /// The third-contact location of `screwgrasp locate --json` (a dict);
 /// raises `InputError` without an `object` or with fewer than two contacts.
+/// Candidates are allocated (given a load) with `path` and `engine`.
 #[pyfunction]
-fn locate<'py>(py: Python<'py>, problem: &PyProblem) -> PyResult<Bound<'py, PyAny>> {
-    let out = LocateOut::new(&problem.inner).map_err(|e| input_error(&e))?;
+#[pyo3(signature = (problem, path = "auto", engine = "auto"))]
+fn locate<'py>(
+    py: Python<'py>,
+    problem: &PyProblem,
+    path: &str,
+    engine: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = settings(path, engine, None)?;
+    let out = LocateOut::new(&problem.inner, &s).map_err(|e| input_error(&e))?;
     to_py(py, &out)
 }
 

@@ -585,3 +585,16 @@ def test_a_contacts_repr_makes_it_again():
             assert np.array_equal(getattr(again, attr), getattr(c, attr)), attr
     assert "gamma=0.01" in repr(contacts[0]) and "max_normal_force=20.5" in repr(contacts[0])
     assert "mu" not in repr(contacts[2])
+
+
+def test_locate_and_solve_lines_take_the_engine():
+    p = sg.read_problem(str(ROOT / "problems" / "locate_third_finger.json"))
+    ours, theirs = sg.locate(p), sg.locate(p, engine="clarabel")
+    assert [c["position"] for c in ours["candidates"]] == [c["position"] for c in theirs["candidates"]]
+    text = (ROOT / "problems" / "tripod_sphere.json").read_text()
+    a, b = (json.loads(sg.solve_lines([text], engine=e)[0]) for e in ("structured", "clarabel"))
+    assert (a["solver"]["engine"], b["solver"]["engine"]) == ("structured", "clarabel")
+    assert a["objective_value"] == pytest.approx(b["objective_value"], rel=1e-7)
+    with pytest.raises(sg.InputError) as e:
+        sg.locate(p, engine="fast")
+    assert e.value.field == "engine"

@@ -4,7 +4,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use screwgrasp::allocate::{Allocation, Status, compare_with_analytic};
+use screwgrasp::allocate::{Allocation, Settings, Status, compare_with_analytic};
 use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{ContactModel, Real};
 
@@ -394,7 +394,7 @@ fn problems_section(
     let mut agents = Vec::new();
     for (file, p) in problems {
         bar.set_message(shown(file));
-        let t = time_problem(p, file, repeat)?;
+        let t = time_problem(p, file, repeat, &Settings::default())?;
         let r = problem_result(w, file, p, &t)?;
         rows.push(r.row);
         comparisons.extend(r.comparison);

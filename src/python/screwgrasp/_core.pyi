@@ -297,7 +297,7 @@ def rank(
 ) -> dict[str, Any]:
     """As ``screwgrasp rank --json``: candidates best first."""
 
-def locate(problem: Problem) -> dict[str, Any]:
+def locate(problem: Problem, path: str = "auto", engine: str = "auto") -> dict[str, Any]:
     """As ``screwgrasp locate --json``: the third-contact candidates on the
     axis of the Lie bracket of the first two contacts' normal lines (§3),
     where it meets the problem's ``object``, with positions in m (object
@@ -324,8 +324,11 @@ def solve_lines(
     lines: Optional[Sequence[int]] = None,
     threads: Optional[int] = None,
     errors: Optional[Sequence[Optional[str]]] = None,
+    path: str = "auto",
+    engine: str = "auto",
 ) -> list[str]:
-    """``screwgrasp batch`` output lines of JSON problem texts; where
+    """``screwgrasp batch`` output lines of JSON problem texts (solved with
+    ``path`` and ``engine``, as ``batch --path/--engine``); where
     ``errors[i]`` is not None, line i could not be read (``invalid_input``)."""
 
 def jsonl_lines(path: Union[str, PathLike[str]]) -> tuple[list[int], list[str], list[Optional[str]]]:
