@@ -1801,3 +1801,58 @@ fn every_command_that_solves_takes_the_engine() {
     let r = run(&["batch", files[0], "--engine", "fast"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn file_names_that_are_not_utf8_stay_apart() {
+    // As U+FFFD both names read `a�.json`: batch's `file` could not tell
+    // them apart (nor --resume), and report's figures overwrote each other.
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let problems = dir.path().join("p");
+    std::fs::create_dir(&problems).unwrap();
+    for b in [0xFFu8, 0xFE] {
+        let bytes = [b'a', b, b'.', b'j', b's', b'o', b'n'];
+        let name = std::ffi::OsStr::from_bytes(&bytes);
+        std::fs::copy("problems/tripod_sphere.json", problems.join(name)).unwrap();
+    }
+    let r = run(&["batch", &problems.display().to_string()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let files: Vec<String> = r
+        .stdout
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["file"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(files.len(), 2);
+    assert!(
+        files[0].ends_with("a\\xFE.json") && files[1].ends_with("a\\xFF.json"),
+        "{files:?}"
+    );
+    let out = dir.path().join("report");
+    let r = run(&[
+        "report",
+        "--problems",
+        &problems.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--repeat",
+        "1",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let figures = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("grasp_a")
+        })
+        .count();
+    assert_eq!(figures, 2);
+}

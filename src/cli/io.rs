@@ -157,9 +157,32 @@ pub fn one_line(message: &str) -> String {
     )
 }
 
-/// A path argument as shown in messages.
+/// A path argument as shown in messages and in output (`batch`'s `file`):
+/// its text, with every byte that is not UTF-8 written `\xNN`, so that two
+/// files whose names differ only there stay apart (as U+FFFD they read the
+/// same).
 pub fn shown(p: &std::path::Path) -> String {
-    p.display().to_string()
+    escaped(p.as_os_str())
+}
+
+/// An OS string as text, its bytes that are not UTF-8 as `\xNN`.
+pub fn escaped(s: &std::ffi::OsStr) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let mut out = String::new();
+        for chunk in s.as_bytes().utf8_chunks() {
+            out.push_str(chunk.valid());
+            for b in chunk.invalid() {
+                out.push_str(&format!("\\x{b:02X}"));
+            }
+        }
+        out
+    }
+    #[cfg(not(unix))]
+    {
+        s.to_string_lossy().into_owned()
+    }
 }
 
 /// The `*.json` files of a directory (broken links among them, so that a

@@ -17,4 +17,4 @@ mod validate;
 
 pub use app::{Cli, run};
 pub use args::{ObjectiveArg, SolverArgs};
-pub use io::{Exit, Failure, Out, json_files, one_line, read_problem, shown};
+pub use io::{Exit, Failure, Out, escaped, json_files, one_line, read_problem, shown};

@@ -9,7 +9,7 @@ use screwgrasp::problem::{Problem, SolutionOut};
 use screwgrasp::{ContactModel, Real};
 
 use super::super::bench::{Timing, time_problem};
-use super::super::{Exit, Failure, json_files, shown};
+use super::super::{Exit, Failure, escaped, json_files, shown};
 use super::doc::{self, Block};
 use super::{figures, measure};
 
@@ -311,10 +311,9 @@ fn problem_result(
         ..p.clone()
     };
     let p = &at_load;
-    let stem = file.file_stem().map_or_else(
-        || "problem".to_string(),
-        |s| s.to_string_lossy().to_string(),
-    );
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "problem".to_string(), escaped);
     let cmp = compare_with_analytic(&p.grasp, &p.external, p.task.friction_margin, a);
     let (an_sum, saving, slips) = match &cmp {
         Some(Ok(c)) => (
