@@ -353,6 +353,29 @@ pub fn check_magnitude(field: &str, x: Real) -> Result<(), InputError> {
     }
 }
 
+/// Checks a measured value (a force from a simulator or another solver):
+/// finite and at most [`crate::math::MAX_MAGNITUDE`] in magnitude, however
+/// small (a simulator's 1e-120 N is a force; past 1e154 a norm overflows).
+pub fn check_measured(field: &str, x: Real) -> Result<(), InputError> {
+    if !x.is_finite() {
+        return Err(InputError::new(
+            field,
+            InputErrorKind::NotFinite { value: x },
+        ));
+    }
+    if x.abs() > crate::math::MAX_MAGNITUDE {
+        return Err(InputError::new(
+            field,
+            InputErrorKind::AboveOther {
+                value: x.abs(),
+                other: "the largest magnitude read".to_string(),
+                bound: crate::math::MAX_MAGNITUDE,
+            },
+        ));
+    }
+    Ok(())
+}
+
 /// [`check_magnitude`] for each component of a 3-vector (`field[i]` named).
 pub fn check_magnitude3(field: &str, v: &crate::math::Vector3) -> Result<(), InputError> {
     match v.iter().position(|c| !crate::math::in_range(*c)) {

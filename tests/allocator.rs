@@ -815,6 +815,35 @@ fn force_closure_and_the_friction_it_needs() {
         a.status
     );
     assert!(min_friction_for_closure(&edge, &s).unwrap() > 0.6);
+    // Twelve contacts on a ball with μ 3e-7: closure from the normal
+    // forces' squeeze alone (margin 0.445), rank 6 only through the tiny
+    // friction columns. Certifying clarabel's point onto exact balance cost
+    // its whole margin along those weak directions, and the verdict flipped
+    // with μ (yes at 1e-7 and 1e-6, no at 3e-7); a tight re-solve keeps it.
+    let p = screwgrasp::Problem::from_file(std::path::Path::new(
+        "tests/closure/sphere_12_tiny_friction.json",
+    ))
+    .unwrap();
+    for mu in [1e-7, 3e-7, 1e-6, 3e-6] {
+        let g = Grasp::new(
+            p.grasp
+                .contacts()
+                .iter()
+                .map(|c| Contact::point(c.position, c.normal.into_inner(), mu).unwrap())
+                .collect(),
+        )
+        .unwrap();
+        let fc = force_closure(&g, &s);
+        assert!(fc.is_force_closure, "μ {mu}: {fc:?}");
+        assert!((fc.margin.unwrap() - 0.4451).abs() < 1e-3, "μ {mu}: {fc:?}");
+    }
+    // A rank-deficient grasp (two opposed fingers) is no closure, and its
+    // margin is still reported (the solver's: nothing can be certified).
+    let fc = force_closure(&pinch, &s);
+    assert!(
+        !fc.is_force_closure && fc.margin.is_some_and(|d| d > 0.99),
+        "{fc:?}"
+    );
     // Closure implies every random load is held.
     let closed = grasp(ring(-0.01, 4), 0.6);
     assert!(force_closure(&closed, &s).is_force_closure);

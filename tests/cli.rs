@@ -1695,6 +1695,68 @@ fn check_judges_a_solution_file() {
         "{}",
         r.stderr
     );
+    // 99 % of the forces pass a tolerance of 2 % (a simulator's forces may
+    // balance only loosely).
+    let r = run(&["check", problem, &short, "--tolerance", "0.02"]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    // With a disturbance the forces answer the solution's worst-case load,
+    // which must be one of the set's.
+    let shoves = "problems/quadruped_shoves.json";
+    let solved = run(&["solve", shoves, "--json"]);
+    let mut w: serde_json::Value = serde_json::from_str(&solved.stdout).unwrap();
+    let worst = write("worst.json", &w);
+    assert_eq!(run(&["check", shoves, &worst]).code, 0);
+    let nudged = w["worst_case"]["load"]["force"][0].as_f64().unwrap() + 1.0;
+    w["worst_case"]["load"]["force"][0] = nudged.into();
+    let moved = write("moved.json", &w);
+    let r = run(&["check", shoves, &moved]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("worst_case.load: not one of the problem's loads"),
+        "{}",
+        r.stderr
+    );
+    w.as_object_mut().unwrap().remove("worst_case");
+    let none = write("none.json", &w);
+    let r = run(&["check", shoves, &none]);
+    assert!(
+        r.code == 2 && r.stderr.contains("worst_case.load: missing"),
+        "{}",
+        r.stderr
+    );
+    // A worst-case load given for a problem without a disturbance must be
+    // its external_wrench; forces past 1e100 N are refused (their norm
+    // overflowed and everything passed).
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ok).unwrap()).unwrap();
+    v["worst_case"] = serde_json::json!({"load": {"force": [0.0, 0.0, -100.0]}});
+    let other = write("other.json", &v);
+    let r = run(&["check", problem, &other]);
+    assert!(
+        r.code == 2 && r.stderr.contains("the problem has no disturbance"),
+        "{}",
+        r.stderr
+    );
+    v.as_object_mut().unwrap().remove("worst_case");
+    v["contacts"][0]["force"] = serde_json::json!([1e160, 0.0, 0.0]);
+    let huge = write("huge.json", &v);
+    let r = run(&["check", problem, &huge]);
+    assert!(
+        r.code == 2
+            && r.stderr
+                .contains("contacts[0].force[0]: has magnitude 1e160"),
+        "{}",
+        r.stderr
+    );
+    // A zero or negative-zero tolerance is allowed, a negative one is not.
+    assert_ne!(run(&["check", problem, &ok, "--tolerance", "0"]).code, 2);
+    let r = run(&["check", problem, &ok, "--tolerance", "-1"]);
+    assert!(
+        r.code == 2 && r.stderr.contains("--tolerance: must be >= 0"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]
@@ -1711,6 +1773,20 @@ fn solve_overrides_the_friction_margin_and_iterations() {
         let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
         s["objective_value"].as_f64().unwrap()
     };
+    // The analytic section takes the overriding margin too.
+    let analytic = |r: &Run| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(&r.stdout).unwrap()["analytic"].clone()
+    };
+    assert_eq!(
+        analytic(&run(&[
+            "solve",
+            "problems/tripod_sphere.json",
+            "--json",
+            "--friction-margin",
+            "0.2"
+        ])),
+        analytic(&run(&["solve", &with.display().to_string(), "--json"]))
+    );
     let flag = value(&run(&[
         "solve",
         "problems/tripod_sphere.json",
@@ -1800,6 +1876,28 @@ fn every_command_that_solves_takes_the_engine() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     let r = run(&["batch", files[0], "--engine", "fast"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
+    // `--path screw` where it does not apply: rank and locate name the
+    // file and the flag (locate's allocations were silently dropped);
+    // batch's line says it is the path, not the problem.
+    let r = run(&["rank", files[0], files[1], "--path", "screw"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("box_four_fingers.json: --path screw: "), "{}", r.stderr);
+    let dir = tempfile::tempdir().unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("problems/locate_third_finger.json").unwrap(),
+    )
+    .unwrap();
+    v["contacts"][1]["model"] = "frictionless".into();
+    v["contacts"][1].as_object_mut().unwrap().remove("friction");
+    let slick = dir.path().join("slick.json");
+    std::fs::write(&slick, v.to_string()).unwrap();
+    let r = run(&["locate", &slick.display().to_string(), "--path", "screw"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("slick.json: --path screw: "), "{}", r.stderr);
+    assert_eq!(run(&["locate", &slick.display().to_string()]).code, 0);
+    let r = run(&["batch", files[1], "--path", "screw"]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stdout.contains("\"error\":\"path: screw: the screw path does not apply"), "{}", r.stdout);
 }
 
 #[cfg(target_os = "linux")]

@@ -103,7 +103,7 @@ impl ForceCheck {
     /// from elsewhere, such as a simulator's, judged more loosely than
     /// [`ForceCheck::passes`] judges the allocator's own).
     pub fn passes_within(&self, tolerance: Real) -> bool {
-        self.worst() <= tolerance
+        self.worst() <= tolerance && self.force_scale.is_finite()
     }
 }
 

@@ -10,12 +10,13 @@ use super::table::num;
 use super::{Exit, Failure, Out, read_problem, shown};
 
 /// Check contact forces against a problem as every answer of `solve` is
-/// checked: equilibrium with the file's `external_wrench`, every friction
-/// cone (reduced by its `friction_margin`), the normal-force bounds and the
+/// checked: equilibrium with the file's `external_wrench` (with a
+/// disturbance, the solution's `worst_case.load`), every friction cone
+/// (reduced by its `friction_margin`), the normal-force bounds and the
 /// agents' limits. SOLUTION is a solution object (`solve --json`'s, or
 /// another solver's or a simulator's) of which only `contacts[i].force`
-/// (N, object frame, applied by the finger to the object) and
-/// `contacts[i].torsion` (N·m, default 0) are read.
+/// (N, object frame, applied by the finger to the object),
+/// `contacts[i].torsion` (N·m, default 0) and `worst_case.load` are read.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "Example:\n  screwgrasp solve problems/tripod_sphere.json --json > s.json\n  screwgrasp check problems/tripod_sphere.json s.json\n\nWith a disturbance, the forces answer the solution's worst_case.load, which must be one of the set's loads.\nExit code 0 when the forces hold, 1 when they do not, 2 for invalid input."
@@ -32,17 +33,13 @@ pub struct Args {
     json: bool,
     /// The relative tolerance of every test: the allocator holds its own
     /// answers to 1e-9; a simulator's forces may balance only to 1e-6.
-    #[arg(long, default_value_t = EQUILIBRIUM_TOL)]
+    #[arg(long, default_value_t = EQUILIBRIUM_TOL, allow_negative_numbers = true)]
     tolerance: f64,
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
-    if !(args.tolerance.is_finite() && args.tolerance >= 0.0) {
-        return Err(Failure::Input(format!(
-            "--tolerance: must be a finite number at least 0, got {}",
-            args.tolerance
-        )));
-    }
+    screwgrasp::error::check_nonnegative("--tolerance", args.tolerance)
+        .map_err(|e| Failure::Input(e.to_string()))?;
     let p = read_problem(&args.problem)?;
     let file = shown(&args.solution);
     let refuse = |what: String| Failure::Input(format!("{file}: {what}"));
@@ -121,7 +118,13 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
 /// size).
 fn answered_load(p: &Problem, given: Option<Wrench>) -> Result<Wrench, String> {
     let Some(d) = &p.disturbance else {
-        return Ok(p.external);
+        return match given {
+            Some(load) if load != p.external => Err(
+                "worst_case.load: the problem has no disturbance, and this is not its external_wrench"
+                    .to_string(),
+            ),
+            _ => Ok(p.external),
+        };
     };
     let Some(load) = given else {
         return Err(

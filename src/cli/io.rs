@@ -157,6 +157,18 @@ pub fn one_line(message: &str) -> String {
     )
 }
 
+/// An allocation that could not start, as one line naming `file`: an
+/// input error's field, or the `--path screw` that does not apply.
+pub fn allocate_failure(file: &str, e: screwgrasp::allocate::AllocateError) -> Failure {
+    use screwgrasp::allocate::AllocateError;
+    match e {
+        AllocateError::ScrewPathUnavailable(reason) => Failure::Input(format!(
+            "{file}: --path screw: the screw path does not apply to this grasp: {reason}"
+        )),
+        AllocateError::Input(e) => Failure::Input(format!("{file}: {e}")),
+    }
+}
+
 /// A path argument as shown in messages and in output (`batch`'s `file`):
 /// its text, with every byte that is not UTF-8 written `\xNN`, so that two
 /// files whose names differ only there stay apart (as U+FFFD they read the

@@ -7,7 +7,7 @@ use screwgrasp::{Contact, ContactModel};
 
 use super::io::one_line;
 use super::table::{num, vec3, worst_value};
-use super::{Exit, Failure, Out, SolverArgs, read_problem, shown};
+use super::{Exit, Failure, Out, SolverArgs, allocate_failure, read_problem, shown};
 
 /// Locate a third contact: the axis of the Lie bracket [F1, F2] of the first
 /// two contacts' normal lines, where it meets the file's `object`, and
@@ -55,8 +55,8 @@ fn finger(c: &Contact) -> String {
 pub fn run(args: Args) -> Result<Exit, Failure> {
     let p = read_problem(&args.file)?;
     let file = shown(&args.file);
-    let result = LocateOut::new(&p, &args.solver.settings())
-        .map_err(|e| Failure::Input(format!("{file}: {e}")))?;
+    let result =
+        LocateOut::new(&p, &args.solver.settings()).map_err(|e| allocate_failure(&file, e))?;
     let (Some(shape), Some(third)) = (&p.object, third_finger(&p.grasp)) else {
         return Err(Failure::Internal(format!(
             "{file}: locate without an object"

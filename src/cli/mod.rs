@@ -17,4 +17,6 @@ mod validate;
 
 pub use app::{Cli, run};
 pub use args::{ObjectiveArg, SolverArgs};
-pub use io::{Exit, Failure, Out, escaped, json_files, one_line, read_problem, shown};
+pub use io::{
+    Exit, Failure, Out, allocate_failure, escaped, json_files, one_line, read_problem, shown,
+};

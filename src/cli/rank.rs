@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use screwgrasp::problem::RankingOut;
 
 use super::table::worst_value;
-use super::{Exit, Failure, Out, SolverArgs, read_problem, shown};
+use screwgrasp::Wrench;
+use screwgrasp::allocate::{AllocateError, allocate};
+
+use super::{Exit, Failure, Out, SolverArgs, allocate_failure, read_problem, shown};
 
 /// Rank candidate grasps by the objective they need in the worst case over
 /// their loads (each file's `external_wrench`, and its `disturbance` if it
@@ -34,8 +37,23 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         problems.push((shown(f), read_problem(f)?));
     }
     // Candidates of different objectives: `<file>: objective: ...`.
-    let out_data = RankingOut::new(&problems, &args.solver.settings())
-        .map_err(|e| Failure::Input(e.to_string()))?;
+    let settings = args.solver.settings();
+    let out_data = RankingOut::new(&problems, &settings).map_err(|e| match e {
+        // Which candidate: the first that the screw path refuses.
+        AllocateError::ScrewPathUnavailable(reason) => {
+            let file = problems
+                .iter()
+                .find(|(_, p)| {
+                    matches!(
+                        allocate(&p.grasp, &Wrench::ZERO, &p.task, &settings),
+                        Err(AllocateError::ScrewPathUnavailable(_))
+                    )
+                })
+                .map_or("a candidate", |(f, _)| f.as_str());
+            allocate_failure(file, AllocateError::ScrewPathUnavailable(reason))
+        }
+        e => Failure::Input(e.to_string()),
+    })?;
     // Exit 1 where a candidate ran into solver trouble, as `batch` does.
     let exit = if out_data
         .candidates

@@ -2,10 +2,12 @@
 
 use std::path::PathBuf;
 
-use screwgrasp::allocate::{AllocateError, Status};
+use screwgrasp::allocate::Status;
 use screwgrasp::problem::{Answer, Problem, SolutionOut};
 
-use super::{Exit, Failure, ObjectiveArg, Out, SolverArgs, read_problem, shown, table};
+use super::{
+    Exit, Failure, ObjectiveArg, Out, SolverArgs, allocate_failure, read_problem, shown, table,
+};
 
 /// Solve one problem file: the smallest contact forces that hold the object.
 #[derive(clap::Args, Debug)]
@@ -42,13 +44,14 @@ pub struct Choices {
 }
 
 /// Solves a problem (its load, or the worst case over its disturbance)
-/// with the given overrides; a refused `--path screw` is an input error
-/// naming the flag.
+/// with the given overrides: the problem as solved (its task overridden,
+/// so that the solution's analytic section has the same margin) and its
+/// answer. A refused `--path screw` is an input error naming the flag.
 pub fn solve_problem(
     problem: &Problem,
     file: &std::path::Path,
     choices: Choices,
-) -> Result<Answer, Failure> {
+) -> Result<(Problem, Answer), Failure> {
     let mut settings = choices.solver.settings();
     if let Some(n) = choices.max_iterations {
         settings.max_iterations = n;
@@ -62,13 +65,16 @@ pub fn solve_problem(
         task.validate()
             .map_err(|e| Failure::Input(format!("--friction-margin: {}", e.kind)))?;
     }
-    problem.answer(&task, &settings).map_err(|e| match e {
-        AllocateError::ScrewPathUnavailable(reason) => Failure::Input(format!(
-            "{}: --path screw: the screw path does not apply to this grasp: {reason}",
-            shown(file)
-        )),
-        AllocateError::Input(e) => Failure::Input(format!("{}: {e}", shown(file))),
-    })
+    let answer = problem
+        .answer(&task, &settings)
+        .map_err(|e| allocate_failure(&shown(file), e))?;
+    Ok((
+        Problem {
+            task,
+            ..problem.clone()
+        },
+        answer,
+    ))
 }
 
 pub fn run(args: Args) -> Result<Exit, Failure> {
@@ -79,7 +85,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         friction_margin: args.friction_margin,
         max_iterations: args.max_iterations,
     };
-    let answer = solve_problem(&problem, &args.file, choices)?;
+    let (problem, answer) = solve_problem(&problem, &args.file, choices)?;
     let solution = SolutionOut::of(&problem, &answer);
     let a = answer.allocation();
     let mut out = Out::new();

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::rank::{RankedOut, RankingOut};
 use super::types::Problem;
-use crate::allocate::{Settings, force_closure, min_friction_for_closure};
+use crate::allocate::{AllocateError, Settings, force_closure, min_friction_for_closure};
 use crate::closed_form::{
     FrictionBasis, ThirdContactError, bracket_axis, expand_wrench, locate_third_contact,
 };
@@ -245,9 +245,9 @@ fn rank_candidates(
     grasps: Vec<(usize, Grasp)>,
     candidates: &mut [CandidateOut],
     settings: &Settings,
-) -> (Option<usize>, Option<usize>) {
+) -> Result<(Option<usize>, Option<usize>), AllocateError> {
     if (p.external.amax() == 0.0 && p.disturbance.is_none()) || grasps.is_empty() {
-        return (None, None);
+        return Ok((None, None));
     }
     let order: Vec<usize> = grasps.iter().map(|(k, _)| *k).collect();
     let problems: Vec<(String, Problem)> = grasps
@@ -264,9 +264,9 @@ fn rank_candidates(
             (format!("candidate {k}"), q)
         })
         .collect();
-    let Ok(ranking) = RankingOut::new(&problems, settings) else {
-        return (None, None);
-    };
+    // A ranking that cannot start is the caller's to hear of (`--path
+    // screw` on candidates it does not apply to), not a silent null.
+    let ranking = RankingOut::new(&problems, settings)?;
     // Each ranked entry's `index` is into `problems`, whose order is
     // `order`'s: the candidates' own indices.
     let best = ranking
@@ -279,7 +279,7 @@ fn rank_candidates(
             c.allocation = Some(r);
         }
     }
-    (best, Some(ranking.programs_solved))
+    Ok((best, Some(ranking.programs_solved)))
 }
 
 /// The template of `locate`'s third finger: the grasp's third contact (its
@@ -310,25 +310,25 @@ impl LocateOut {
     /// grasp is ranked by its worst-case objective ([`RankingOut`]), and
     /// the least is marked, solved with `settings`. Errors: no `object`,
     /// or fewer than two contacts.
-    pub fn new(p: &Problem, settings: &Settings) -> Result<LocateOut, InputError> {
+    pub fn new(p: &Problem, settings: &Settings) -> Result<LocateOut, AllocateError> {
         let Some(shape) = &p.object else {
-            return Err(InputError::new(
+            return Err(AllocateError::Input(InputError::new(
                 "object",
                 InputErrorKind::NeededFor {
                     purpose: "locate (the object's surface: a sphere, ellipsoid, box or cylinder)",
                 },
-            ));
+            )));
         };
         let cs = p.grasp.contacts();
         if cs.len() < 2 {
-            return Err(InputError::new(
+            return Err(AllocateError::Input(InputError::new(
                 "contacts",
                 InputErrorKind::TooFew {
                     found: cs.len(),
                     min: 2,
                     purpose: "locate (the first two contacts' normal lines)",
                 },
-            ));
+            )));
         }
         let (f1, f2) = (cs[0].normal_line(), cs[1].normal_line());
         let template = third_finger(&p.grasp).unwrap_or(cs[0]);
@@ -365,7 +365,7 @@ impl LocateOut {
                     })
                     .collect();
                 let (least_force, programs_solved) =
-                    rank_candidates(p, grasps, &mut candidates, settings);
+                    rank_candidates(p, grasps, &mut candidates, settings)?;
                 LocateOut {
                     outcome: "ok",
                     axis: Some(AxisOut {

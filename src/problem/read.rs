@@ -891,8 +891,8 @@ pub struct SolutionForces {
 /// The contact forces of a solution (the format's `contacts[i].force` and
 /// `contacts[i].torsion`, and `worst_case.load`), as `solve --json` writes
 /// them or another solver or a simulator might, for `contacts` contacts;
-/// other fields are not read. The numbers need only be finite (a
-/// simulator's 1e-120 is a force like any other). Every missing or
+/// other fields are not read. The numbers need only be finite and at most
+/// 1e100 in magnitude (a simulator's 1e-120 is a force like any other). Every missing or
 /// malformed field is an error naming it.
 pub fn contact_forces_from_json(
     text: &str,
@@ -900,12 +900,10 @@ pub fn contact_forces_from_json(
 ) -> Result<SolutionForces, ProblemError> {
     let doc = document(text)?;
     let mut walk = Walk::default();
+    // Any finite force up to the format's largest magnitude (a simulator's
+    // 1e-120 is a force; past 1e154 a norm overflows).
     let finite = |walk: &mut Walk, path: &str, x: Real| -> Option<Real> {
-        if x.is_finite() {
-            Some(x)
-        } else {
-            walk.fail(path, InputErrorKind::NotFinite { value: x })
-        }
+        walk.take("", crate::error::check_measured(path, x).map(|_| x))
     };
     let forces = (|| {
         let Value::Object(map) = &doc else {

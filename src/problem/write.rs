@@ -9,7 +9,8 @@ use serde::Serialize;
 use super::types::{Answer, FORMAT_VERSION, Problem};
 use crate::agent::AgentLimit;
 use crate::allocate::{
-    Allocation, AnalyticComparison, Disturbance, Settings, Status, compare_with_analytic,
+    AllocateError, Allocation, AnalyticComparison, Disturbance, Settings, Status,
+    compare_with_analytic,
 };
 use crate::closed_form::AnalyticError;
 use crate::contact::ContactModel;
@@ -680,6 +681,11 @@ pub fn solution_line(
             };
             (serde_json::to_string(&s).unwrap_or_default(), kind)
         }
+        // The settings' `path: screw` that does not apply is named as such
+        // (the problem itself is valid).
+        Err(AllocateError::ScrewPathUnavailable(reason)) => invalid(format!(
+            "path: screw: the screw path does not apply to this grasp: {reason}"
+        )),
         Err(e) => invalid(e.to_string()),
     }
 }

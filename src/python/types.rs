@@ -753,16 +753,10 @@ fn py_check_forces<'py>(
     {
         let field = format!("forces[{i}]");
         let f = vec3(row, &field)?;
-        // Finite is all a force needs to be (a simulator's 1e-120 is one).
+        // Finite and at most 1e100 is all a force needs to be (a
+        // simulator's 1e-120 is one; past 1e154 a norm overflows).
         let finite = |field: String, x: Real| {
-            if x.is_finite() {
-                Ok(())
-            } else {
-                Err(input_error(&InputError::new(
-                    field,
-                    InputErrorKind::NotFinite { value: x },
-                )))
-            }
+            crate::error::check_measured(&field, x).map_err(|e| input_error(&e))
         };
         for k in 0..3 {
             finite(format!("{field}[{k}]"), f[k])?;
@@ -937,7 +931,12 @@ fn solve<'py>(
     let answer = py
         .detach(|| p.answer(&t, &s))
         .map_err(|e| allocate_error(&e, ""))?;
-    to_py(py, &SolutionOut::of(p, &answer))
+    // The problem as solved: the analytic section takes its margin.
+    let solved = Problem {
+        task: t,
+        ..p.clone()
+    };
+    to_py(py, &SolutionOut::of(&solved, &answer))
 }
 
 // The signatures show `linf_points = 1000`, the metrics' default, as a
@@ -981,7 +980,7 @@ fn locate<'py>(
     engine: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = settings(path, engine, None)?;
-    let out = LocateOut::new(&problem.inner, &s).map_err(|e| input_error(&e))?;
+    let out = LocateOut::new(&problem.inner, &s).map_err(|e| allocate_error(&e, ""))?;
     to_py(py, &out)
 }
 

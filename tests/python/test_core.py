@@ -516,6 +516,7 @@ def test_check_forces_judges_forces_from_anywhere():
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces[:, :2]), ("forces[0]", "WrongLength")),
         (lambda: sg.check_forces(p.grasp, p.wrench, np.where(np.eye(3, dtype=bool), np.nan, a.forces)), ("forces[0][0]", "NotFinite")),
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces, tolerance=-1), ("tolerance", "Negative")),
+        (lambda: sg.check_forces(p.grasp, p.wrench, a.forces * 1e160), ("forces[0][0]", "AboveOther")),
         (lambda: sg.check_forces(p.grasp, p.wrench, a.forces, [0, 0]), ("torsions", "WrongLength")),
         (lambda: sg.check_forces(p.grasp, p.wrench, "abc"), ("forces", "WrongType")),
     ]
