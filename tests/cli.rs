@@ -1881,7 +1881,11 @@ fn every_command_that_solves_takes_the_engine() {
     // batch's line says it is the path, not the problem.
     let r = run(&["rank", files[0], files[1], "--path", "screw"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("box_four_fingers.json: --path screw: "), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("box_four_fingers.json: --path screw: "),
+        "{}",
+        r.stderr
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut v: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string("problems/locate_third_finger.json").unwrap(),
@@ -1893,11 +1897,20 @@ fn every_command_that_solves_takes_the_engine() {
     std::fs::write(&slick, v.to_string()).unwrap();
     let r = run(&["locate", &slick.display().to_string(), "--path", "screw"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("slick.json: --path screw: "), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("slick.json: --path screw: "),
+        "{}",
+        r.stderr
+    );
     assert_eq!(run(&["locate", &slick.display().to_string()]).code, 0);
     let r = run(&["batch", files[1], "--path", "screw"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stdout.contains("\"error\":\"path: screw: the screw path does not apply"), "{}", r.stdout);
+    assert!(
+        r.stdout
+            .contains("\"error\":\"path: screw: the screw path does not apply"),
+        "{}",
+        r.stdout
+    );
 }
 
 #[cfg(target_os = "linux")]
