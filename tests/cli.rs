@@ -1967,3 +1967,32 @@ fn file_names_that_are_not_utf8_stay_apart() {
         .count();
     assert_eq!(figures, 2);
 }
+
+#[test]
+fn generate_refuses_to_leave_an_earlier_runs_problems_beside_its_own() {
+    // Five problems, then three into the same directory: problems 3 and 4
+    // of the first run would have been batched with the new three as one
+    // set. The same count (or more) writes over them.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g").display().to_string();
+    assert_eq!(run(&["generate", "--count", "5", &out]).code, 0);
+    let r = run(&["generate", "--count", "3", "--seed", "9", &out]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("holds problem_000003.json and 1 more from an earlier run"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        std::fs::read_dir(&out).unwrap().count(),
+        5,
+        "nothing written"
+    );
+    assert_eq!(
+        run(&["generate", "--count", "5", "--seed", "9", &out]).code,
+        0
+    );
+    let first = std::fs::read_to_string(Path::new(&out).join("problem_000000.json")).unwrap();
+    assert!(first.contains("seed 9"), "written over: {first}");
+}

@@ -84,6 +84,7 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         ))
     } else {
         std::fs::create_dir_all(&args.out).map_err(out_err)?;
+        refuse_leftovers(&args.out, args.count)?;
         None
     };
     for k in 0..args.count {
@@ -133,4 +134,36 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         w.flush().map_err(write_err)?;
     }
     Ok(Exit::Done)
+}
+
+/// Refuses a directory that holds generated problems beyond the `count`
+/// this run writes (`problem_k.json` with `k ≥ count`): they would be
+/// left beside this run's and batched with them as if one set. The ones
+/// below `count` are written over.
+fn refuse_leftovers(dir: &std::path::Path, count: u64) -> Result<(), Failure> {
+    let index = |name: &str| -> Option<u64> {
+        let digits = name.strip_prefix("problem_")?.strip_suffix(".json")?;
+        (digits.len() == 6 && digits.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| digits.parse().ok())
+            .flatten()
+    };
+    let mut left: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| Failure::Input(format!("{}: {e}", shown(dir))))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().to_str().map(String::from))
+        .filter(|name| index(name).is_some_and(|k| k >= count))
+        .collect();
+    left.sort();
+    match left.first() {
+        None => Ok(()),
+        Some(first) => Err(Failure::Input(format!(
+            "{}: holds {first}{} from an earlier run, beyond the {count} this run writes; they would be batched with these (remove them, or choose another directory)",
+            shown(dir),
+            if left.len() > 1 {
+                format!(" and {} more", left.len() - 1)
+            } else {
+                String::new()
+            }
+        ))),
+    }
 }
