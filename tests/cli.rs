@@ -1749,6 +1749,33 @@ fn check_judges_a_solution_file() {
         "{}",
         r.stderr
     );
+    assert_eq!(c["balance_to_rounding"], false);
+    // A squeeze 1e12 times the load between the parallel jaw's pads, which
+    // cancels exactly: it holds, but only to the rounding of such forces,
+    // and the output says so.
+    let jaw = "problems/parallel_jaw_soft.json";
+    let solved = run(&["solve", jaw, "--json"]);
+    let mut j: serde_json::Value = serde_json::from_str(&solved.stdout).unwrap();
+    for (i, sign) in [(0, -1.0), (1, 1.0)] {
+        let x = j["contacts"][i]["force"][0].as_f64().unwrap();
+        j["contacts"][i]["force"][0] = (x + sign * 1e13).into();
+    }
+    let squeezed = write("squeezed.json", &j);
+    let r = run(&["check", jaw, &squeezed, "--json"]);
+    assert_eq!(r.code, 0, "{}{}", r.stdout, r.stderr);
+    let q: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(
+        (&q["passes"], &q["balance_to_rounding"]),
+        (&true.into(), &true.into()),
+        "{q}"
+    );
+    let r = run(&["check", jaw, &squeezed]);
+    assert!(
+        r.stdout
+            .contains("the forces hold to the rounding of forces"),
+        "{}",
+        r.stdout
+    );
     // A zero or negative-zero tolerance is allowed, a negative one is not.
     assert_ne!(run(&["check", problem, &ok, "--tolerance", "0"]).code, 2);
     let r = run(&["check", problem, &ok, "--tolerance", "-1"]);

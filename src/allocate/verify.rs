@@ -57,7 +57,7 @@ const BELOW: Real = 0.1;
 const ROUNDING: Real = 1e-4;
 
 /// What [`check_forces`] found.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ForceCheck {
     /// The largest absolute component of `Σ w_i + w_ext` (N or N·m about
     /// the origin): the `residual` of the solution format.
@@ -104,6 +104,13 @@ impl ForceCheck {
     /// [`ForceCheck::passes`] judges the allocator's own).
     pub fn passes_within(&self, tolerance: Real) -> bool {
         self.worst() <= tolerance && self.force_scale.is_finite()
+    }
+
+    /// Whether the balance is judged only to the rounding of forces that
+    /// dwarf the load (the largest above `1 / BALANCE_ROUNDING` times the
+    /// load's force scale): a pass then says no more than that.
+    pub fn balance_to_rounding(&self) -> bool {
+        BALANCE_ROUNDING * self.force_scale > self.load_scale
     }
 }
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use screwgrasp::allocate::{ContactForce, EQUILIBRIUM_TOL, check_forces};
-use screwgrasp::problem::{contact_forces_from_json, read_limited};
+use screwgrasp::problem::{CheckOut, contact_forces_from_json, read_limited};
 use screwgrasp::{Problem, Wrench};
 
 use super::table::num;
@@ -26,9 +26,9 @@ pub struct Args {
     problem: PathBuf,
     /// The solution file (JSON): the forces to check.
     solution: PathBuf,
-    /// Print the check as JSON (`passes`, `tolerance`, `residual`,
-    /// `equilibrium`, `cone`, `agents`, `force_scale`, `load_scale`,
-    /// `length_scale`).
+    /// Print the check as JSON (`passes`, `tolerance`,
+    /// `balance_to_rounding`, `residual`, `equilibrium`, `cone`, `agents`,
+    /// `force_scale`, `load_scale`, `length_scale`).
     #[arg(long)]
     json: bool,
     /// The relative tolerance of every test: the allocator holds its own
@@ -56,26 +56,16 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
         .map(|(c, (f, tau))| ContactForce::at(c, f, tau, margin))
         .collect();
     let check = check_forces(&p.grasp, &load, margin, &forces);
-    let holds = check.passes_within(args.tolerance);
+    let report = CheckOut::of(&check, args.tolerance);
+    let holds = report.passes;
     let mut out = Out::new();
     if args.json {
-        out.json(&serde_json::json!({
-            "passes": holds,
-            "tolerance": args.tolerance,
-            "residual": check.residual,
-            "equilibrium": check.equilibrium,
-            "cone": check.cone,
-            "agents": check.agents,
-            "force_scale": check.force_scale,
-            "load_scale": check.load_scale,
-            "length_scale": check.length_scale,
-        }))?;
+        out.json(&report)?;
     } else {
         let amplification = check.force_scale / check.load_scale;
-        let verdict = match (holds, amplification > 1e4) {
+        let verdict = match (holds, report.balance_to_rounding) {
             (false, _) => "the forces do not hold".to_string(),
             (true, false) => "the forces hold".to_string(),
-            // The balance is then judged to 1e-13 of the largest force.
             (true, true) => format!(
                 "the forces hold to the rounding of forces {} times the load (their balance cannot be judged finer)",
                 num(amplification)

@@ -143,7 +143,8 @@ pub fn run(args: Args) -> Result<Exit, Failure> {
 fn refuse_leftovers(dir: &std::path::Path, count: u64) -> Result<(), Failure> {
     let index = |name: &str| -> Option<u64> {
         let digits = name.strip_prefix("problem_")?.strip_suffix(".json")?;
-        (digits.len() == 6 && digits.bytes().all(|b| b.is_ascii_digit()))
+        // `{k:06}`: six digits at least.
+        (digits.len() >= 6 && digits.bytes().all(|b| b.is_ascii_digit()))
             .then(|| digits.parse().ok())
             .flatten()
     };

@@ -24,6 +24,6 @@ pub use rank::{RankedOut, RankingOut};
 pub use read::{SolutionForces, contact_forces_from_json, read_disturbance, read_limited};
 pub use types::{Answer, FORMAT_VERSION, FileError, MAX_FILE_BYTES, Problem, ProblemError};
 pub use write::{
-    AgentOut, AnalyticOut, ContactOut, LimitOut, LineStatus, SolutionOut, SolverOut, TwistOut,
-    WorstCaseOut, WrenchOut, solution_line,
+    AgentOut, AnalyticOut, CheckOut, ContactOut, LimitOut, LineStatus, SolutionOut, SolverOut,
+    TwistOut, WorstCaseOut, WrenchOut, solution_line,
 };

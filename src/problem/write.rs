@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::types::{Answer, FORMAT_VERSION, Problem};
 use crate::agent::AgentLimit;
 use crate::allocate::{
-    AllocateError, Allocation, AnalyticComparison, Disturbance, Settings, Status,
+    AllocateError, Allocation, AnalyticComparison, Disturbance, ForceCheck, Settings, Status,
     compare_with_analytic,
 };
 use crate::closed_form::AnalyticError;
@@ -180,6 +180,35 @@ impl From<&Wrench> for WrenchOut {
         WrenchOut {
             force: arr(&w.force),
             torque: arr(&w.torque),
+        }
+    }
+}
+
+/// A check of contact forces (`screwgrasp check --json`, the Python
+/// package's `check_forces`): the verdict, and the [`ForceCheck`]'s numbers
+/// beside it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CheckOut {
+    /// Every relative violation at most `tolerance`.
+    pub passes: bool,
+    /// The relative tolerance of every test.
+    pub tolerance: Real,
+    /// Whether the balance was judged only to the rounding of forces that
+    /// dwarf the load ([`ForceCheck::balance_to_rounding`]).
+    pub balance_to_rounding: bool,
+    /// The residual, the relative violations and the scales.
+    #[serde(flatten)]
+    pub check: ForceCheck,
+}
+
+impl CheckOut {
+    /// The output of `check` judged with `tolerance`.
+    pub fn of(check: &ForceCheck, tolerance: Real) -> CheckOut {
+        CheckOut {
+            passes: check.passes_within(tolerance),
+            tolerance,
+            balance_to_rounding: check.balance_to_rounding(),
+            check: *check,
         }
     }
 }

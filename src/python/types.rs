@@ -19,7 +19,7 @@ use crate::contact::{Contact, ContactModel};
 use crate::error::{InputError, InputErrorKind};
 use crate::grasp::Grasp;
 use crate::math::Real;
-use crate::problem::{AnalysisOut, LocateOut, Problem, SolutionOut};
+use crate::problem::{AnalysisOut, CheckOut, LocateOut, Problem, SolutionOut};
 use crate::scaled::grasp_matrix;
 
 /// One contact (object frame, SI): `position` (m), `normal` into the
@@ -705,7 +705,9 @@ impl PyReusable {
 /// (N·m about each inward normal; default none), `wrench` the world's
 /// (force N ; torque N·m about the origin). Returns a dict: `passes` (every
 /// relative violation at most `tolerance`, by default the allocator's own
-/// 1e-9; a simulator's forces may balance only to 1e-6), `residual` (the
+/// 1e-9; a simulator's forces may balance only to 1e-6),
+/// `balance_to_rounding` (the forces dwarf the load, so their balance is
+/// judged only to their rounding), `residual` (the
 /// largest component of `Σ w_i + w_ext`, N or N·m), the relative
 /// `equilibrium`, `cone` (cone, bound and tangency) and `agents`
 /// violations, and the `force_scale` (N: the load's `load_scale`, or the
@@ -722,7 +724,7 @@ fn py_check_forces<'py>(
     torsions: Option<Bound<'py, PyAny>>,
     #[pyo3(from_py_with = super::convert::friction_margin_arg)] friction_margin: Real,
     #[pyo3(from_py_with = super::convert::tolerance_arg)] tolerance: Real,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::error::check_nonnegative("tolerance", tolerance).map_err(|e| input_error(&e))?;
     let g = &grasp.inner;
     let w = super::convert::wrench(&wrench, "external_wrench")?;
@@ -765,17 +767,7 @@ fn py_check_forces<'py>(
         contact_forces.push(ContactForce::at(c, f, tau, friction_margin));
     }
     let check = check_forces(g, &w, friction_margin, &contact_forces);
-    let d = PyDict::new(py);
-    d.set_item("passes", check.passes_within(tolerance))?;
-    d.set_item("tolerance", tolerance)?;
-    d.set_item("residual", check.residual)?;
-    d.set_item("equilibrium", check.equilibrium)?;
-    d.set_item("cone", check.cone)?;
-    d.set_item("agents", check.agents)?;
-    d.set_item("force_scale", check.force_scale)?;
-    d.set_item("load_scale", check.load_scale)?;
-    d.set_item("length_scale", check.length_scale)?;
-    Ok(d)
+    to_py(py, &CheckOut::of(&check, tolerance))
 }
 
 /// Force closure: `(is_force_closure, margin)` (the internal-force margin,

@@ -201,7 +201,9 @@ def check_forces(
     N·m about each inward normal; ``wrench`` the world's (force N ; torque
     N·m about the origin). Returns ``passes`` (every relative violation at
     most ``tolerance``: the allocator's own 1e-9 by default; a simulator's
-    forces may balance only to 1e-6), ``residual`` (largest component of
+    forces may balance only to 1e-6), ``balance_to_rounding`` (the forces
+    dwarf the load, so their balance is judged only to their rounding),
+    ``residual`` (largest component of
     Σ w_i + w_ext, N or N·m), the relative ``equilibrium``, ``cone``
     (cones, bounds, tangency) and ``agents`` violations, and the
     ``force_scale`` (N: the load's ``load_scale``, or the largest contact
